@@ -1,0 +1,405 @@
+//! Direct kinematics: every assembly mode for given joint coordinates
+//! (`MODEL.md`, "Direct kinematics").
+//!
+//! With the sliders fixed at `a_i`, the platform must satisfy
+//! `|p + q_i(theta)|² = l²` with `q_i = r·u_i(theta) - a_i`. Subtracting the
+//! first equation from the other two leaves a 2×2 linear system
+//! `M(theta)·p = v(theta)`; substituting `p = adj(M)·v / det M` into the first
+//! equation and clearing the denominator gives
+//!
+//! ```text
+//! F(theta) = |adj(M)·v + det(M)·q_1|² - l²·det(M)² = 0,
+//! ```
+//!
+//! a trigonometric polynomial of degree at most 4 in theta (M and det M are
+//! of degree 1, `adj(M)·v` of degree 2). Its coefficients come from an exact
+//! 16-point DFT; the real roots are the unit-circle roots of the degree-8
+//! polynomial `z⁴·F`, found all at once by the Aberth–Ehrlich iteration.
+//! Every candidate theta (with p from the linear system and from
+//! circle–circle intersections, which stay valid where det M vanishes) is
+//! then polished by Newton's method on the three leg equations, whose
+//! Jacobian is exactly A. A solution is kept only if its residual is below
+//! [`ACCEPT_RESIDUAL`] (relative to the design's size).
+
+use crate::design::Design;
+use crate::error::Unreachable;
+use crate::geometry::{Pose, V2, wrap_angle};
+use crate::ik::platform_dirs;
+use crate::jacobian::Jacobians;
+use crate::mode::WorkingMode;
+use nalgebra::{Complex, Matrix3, Vector3};
+use serde::Serialize;
+
+/// Residual (max over legs of `||b_i - a_i| - l|`, relative to
+/// [`Design::scale`]) below which a polished candidate counts as a solution.
+pub const ACCEPT_RESIDUAL: f64 = 1e-10;
+
+/// Two solutions closer than this (relative to the scale, in
+/// `|dp| + r·|dtheta|`) are one.
+const SAME_SOLUTION: f64 = 1e-8;
+
+/// One assembly mode.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Assembly {
+    /// Platform pose, theta in (-pi, pi].
+    pub pose: Pose,
+    /// Max over legs of `||b_i - a_i| - l|` (m).
+    pub residual: f64,
+    /// Working mode: the signs of `m_i` at this solution.
+    pub mode: WorkingMode,
+    /// `m_i = l_i·e_i` (m).
+    pub m: [f64; 3],
+    /// det A (m⁴): its sign tells the two sides of a parallel singularity apart.
+    pub det_a: f64,
+    /// kappa(Abar) at this solution.
+    pub kappa_a: f64,
+}
+
+/// Why the direct kinematics has no answer.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum DkError {
+    /// A joint coordinate is outside the stroke or not finite.
+    #[error(transparent)]
+    Input(#[from] Unreachable),
+    /// `F(theta)` vanishes identically: the slider triangle and the platform
+    /// are congruent so that a continuum of poses exists (architecture
+    /// singularity); no finite list of assembly modes describes it.
+    #[error("degenerate: the leg equations have a continuum of solutions for this rho (F(theta) = 0 for all theta)")]
+    Degenerate,
+}
+
+struct Problem<'a> {
+    design: &'a Design,
+    a: [V2; 3],
+}
+
+impl Problem<'_> {
+    fn q(&self, theta: f64) -> [V2; 3] {
+        let (s, c) = theta.sin_cos();
+        let u = platform_dirs(self.design, c, s);
+        std::array::from_fn(|i| u[i] * self.design.r() - self.a[i])
+    }
+
+    /// `(F(theta), adj(M)·v, det M)`.
+    fn eliminate(&self, theta: f64) -> (f64, V2, f64) {
+        let q = self.q(theta);
+        let d2 = q[1] - q[0];
+        let d3 = q[2] - q[0];
+        let n1 = q[0].norm_squared();
+        let v2 = -(q[1].norm_squared() - n1) / 2.0;
+        let v3 = -(q[2].norm_squared() - n1) / 2.0;
+        let det = d2.x * d3.y - d2.y * d3.x;
+        let adj_v = V2::new(d3.y * v2 - d2.y * v3, -d3.x * v2 + d2.x * v3);
+        let l = self.design.l();
+        let f = (adj_v + q[0] * det).norm_squared() - l * l * det * det;
+        (f, adj_v, det)
+    }
+
+    /// Leg residuals `(|b_i - a_i|² - l²)/2` at `x = (px, py, theta)`.
+    fn residual(&self, x: Vector3<f64>) -> Vector3<f64> {
+        let q = self.q(x[2]);
+        let p = V2::new(x[0], x[1]);
+        let l = self.design.l();
+        Vector3::from_fn(|i, _| ((p + q[i]).norm_squared() - l * l) / 2.0)
+    }
+
+    /// Jacobian of [`Self::residual`]: rows `[l_iᵀ, l_iᵀ·E·(b_i - p)]`, i.e. A.
+    fn jacobian(&self, x: Vector3<f64>) -> Matrix3<f64> {
+        let q = self.q(x[2]);
+        let p = V2::new(x[0], x[1]);
+        let r = self.design.r();
+        let (s, c) = x[2].sin_cos();
+        let u = platform_dirs(self.design, c, s);
+        let mut j = Matrix3::zeros();
+        for i in 0..3 {
+            let li = p + q[i];
+            let db = V2::new(-u[i].y, u[i].x) * r; // d b_i / d theta = E (b_i - p)
+            j[(i, 0)] = li.x;
+            j[(i, 1)] = li.y;
+            j[(i, 2)] = li.dot(&db);
+        }
+        j
+    }
+
+    /// Newton's method on the leg equations from `x0`; the polished point
+    /// and its residual (m).
+    fn polish(&self, x0: Vector3<f64>) -> Option<(Vector3<f64>, f64)> {
+        let scale = self.design.scale();
+        let mut x = x0;
+        let mut best: Option<(Vector3<f64>, f64)> = None;
+        for _ in 0..60 {
+            let g = self.residual(x);
+            let res = self.leg_error(x);
+            if !res.is_finite() {
+                break;
+            }
+            if best.is_none_or(|(_, b)| res < b) {
+                best = Some((x, res));
+            }
+            if res <= 1e-15 * scale {
+                break;
+            }
+            let Some(step) = self.jacobian(x).lu().solve(&(-g)) else {
+                break;
+            };
+            // Limit the step to the mechanism's size: Newton near a fold
+            // without a solution would otherwise jump far away.
+            let n = step.xy().norm() + self.design.r() * step[2].abs();
+            let step = if n > 0.5 * scale {
+                step * (0.5 * scale / n)
+            } else {
+                step
+            };
+            x += step;
+            if n <= 1e-17 * scale {
+                break;
+            }
+        }
+        best
+    }
+
+    /// Max over legs of `||b_i - a_i| - l|` (m).
+    fn leg_error(&self, x: Vector3<f64>) -> f64 {
+        let q = self.q(x[2]);
+        let p = V2::new(x[0], x[1]);
+        let l = self.design.l();
+        (0..3).map(|i| ((p + q[i]).norm() - l).abs()).fold(0.0, f64::max)
+    }
+
+    /// Starting points for theta: p from the eliminated linear system and
+    /// from the intersections of the circles of legs (1,2) and (1,3).
+    fn starts(&self, theta: f64) -> Vec<Vector3<f64>> {
+        let mut out = Vec::with_capacity(5);
+        let (_, adj_v, det) = self.eliminate(theta);
+        if det != 0.0 {
+            let p = adj_v / det;
+            if p.iter().all(|v| v.is_finite()) {
+                out.push(Vector3::new(p.x, p.y, theta));
+            }
+        }
+        let q = self.q(theta);
+        let l = self.design.l();
+        for j in [1, 2] {
+            // Circle i: centre -q_i, radius l.
+            let (c1, c2) = (-q[0], -q[j]);
+            let dv = c2 - c1;
+            let dist = dv.norm();
+            if dist == 0.0 {
+                continue;
+            }
+            let along = dist / 2.0;
+            let h2 = l * l - along * along;
+            let h = if h2 > 0.0 { h2.sqrt() } else { 0.0 };
+            let mid = c1 + dv * (along / dist);
+            let perp = V2::new(-dv.y, dv.x) / dist;
+            for sgn in [-1.0, 1.0] {
+                let p = mid + perp * (sgn * h);
+                out.push(Vector3::new(p.x, p.y, theta));
+            }
+        }
+        out
+    }
+}
+
+impl Design {
+    /// Slider points `a_i` for joint coordinates `rho` (m), checked against
+    /// the stroke.
+    pub fn slider_points(&self, rho: [f64; 3]) -> Result<[V2; 3], Unreachable> {
+        for (i, &v) in rho.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(Unreachable::NotFinite);
+            }
+            if let Some([lo, hi]) = self.stroke()
+                && !(lo..=hi).contains(&v)
+            {
+                let excess = if v < lo { lo - v } else { v - hi };
+                return Err(Unreachable::Stroke {
+                    leg: i + 1,
+                    rho: v,
+                    min: lo,
+                    max: hi,
+                    excess,
+                });
+            }
+        }
+        Ok(std::array::from_fn(|i| self.rails()[i].point(rho[i])))
+    }
+
+    /// Every assembly mode for joint coordinates `rho` (m), sorted by theta.
+    pub fn direct(&self, rho: [f64; 3]) -> Result<Vec<Assembly>, DkError> {
+        let a = self.slider_points(rho)?;
+        let prob = Problem { design: self, a };
+        let scale = self.scale();
+
+        // Fourier coefficients g_0..g_4 of F by a 16-point DFT (exact for
+        // degree 4 up to rounding; aliasing would need degree >= 8).
+        const N: usize = 16;
+        let samples: [f64; N] =
+            std::array::from_fn(|j| prob.eliminate(2.0 * std::f64::consts::PI * j as f64 / N as f64).0);
+        let g: [Complex<f64>; 5] = std::array::from_fn(|k| {
+            let mut acc = Complex::new(0.0, 0.0);
+            for (j, &f) in samples.iter().enumerate() {
+                let ang = -2.0 * std::f64::consts::PI * (k * j) as f64 / N as f64;
+                acc += Complex::from_polar(f, ang);
+            }
+            acc / N as f64
+        });
+        let big = g.iter().map(|c| c.norm()).fold(0.0, f64::max);
+        // F is a sum of terms of size ~scale⁶; below this it is zero.
+        if big <= 1e-13 * scale.powi(6) {
+            return Err(DkError::Degenerate);
+        }
+        let kmax = (0..5).rev().find(|&k| g[k].norm() > 1e-12 * big).unwrap_or(0);
+        let mut thetas: Vec<f64> = Vec::new();
+        if kmax > 0 {
+            // z^kmax·F(z) = sum_{m=0}^{2kmax} g_{m-kmax} z^m, g_{-k} = conj(g_k).
+            let coeffs: Vec<Complex<f64>> = (0..=2 * kmax)
+                .map(|m| {
+                    let k = m as i64 - kmax as i64;
+                    if k >= 0 {
+                        g[k as usize] / big
+                    } else {
+                        g[(-k) as usize].conj() / big
+                    }
+                })
+                .collect();
+            for z in aberth_roots(&coeffs) {
+                // Roots come in pairs z, 1/conj(z); real solutions sit on the
+                // circle. A near-double real root may split off it by
+                // ~sqrt(eps): keep a wide band and let Newton decide.
+                if (z.norm() - 1.0).abs() < 1e-3 {
+                    thetas.push(z.arg());
+                }
+            }
+        }
+
+        let mut sols: Vec<Assembly> = Vec::new();
+        for theta in thetas {
+            for x0 in prob.starts(theta) {
+                let Some((x, res)) = prob.polish(x0) else { continue };
+                if res > ACCEPT_RESIDUAL * scale {
+                    continue;
+                }
+                let pose = Pose::new(x[0], x[1], wrap_angle(x[2]));
+                if let Some(k) = sols.iter().position(|s| same(self, &s.pose, &pose)) {
+                    if res < sols[k].residual {
+                        sols[k] = self.assembly(&a, pose, res);
+                    }
+                } else {
+                    sols.push(self.assembly(&a, pose, res));
+                }
+            }
+        }
+        sols.sort_by(|s, t| s.pose.theta.total_cmp(&t.pose.theta));
+        Ok(sols)
+    }
+
+    fn assembly(&self, a: &[V2; 3], pose: Pose, residual: f64) -> Assembly {
+        let (s, c) = pose.theta.sin_cos();
+        let u = platform_dirs(self, c, s);
+        let p = pose.p();
+        let b: [V2; 3] = std::array::from_fn(|i| p + u[i] * self.r());
+        let m: [f64; 3] = std::array::from_fn(|i| (b[i] - a[i]).dot(&self.rails()[i].e));
+        let mode = WorkingMode::from_signs(m);
+        let h = std::array::from_fn(|i| self.rails()[i].n.dot(&(b[i] - self.rails()[i].c)));
+        let rho = std::array::from_fn(|i| self.rails()[i].e.dot(&(a[i] - self.rails()[i].c)));
+        let posture = crate::ik::Posture {
+            pose,
+            mode,
+            rho,
+            a: *a,
+            b,
+            u,
+            h,
+            m,
+        };
+        let jac = Jacobians::new(&posture, self.char_len());
+        Assembly {
+            pose,
+            residual,
+            mode,
+            m,
+            det_a: jac.det_a(),
+            kappa_a: jac.kappa_a(),
+        }
+    }
+}
+
+fn same(design: &Design, a: &Pose, b: &Pose) -> bool {
+    let dp = (a.p() - b.p()).norm() + design.r() * crate::geometry::angle_diff(a.theta, b.theta).abs();
+    dp <= SAME_SOLUTION * design.scale()
+}
+
+/// All complex roots of `sum_m c[m]·z^m` (leading coefficient non-zero) by the
+/// Aberth–Ehrlich simultaneous iteration, started on the unit circle where
+/// the roots of interest lie.
+fn aberth_roots(c: &[Complex<f64>]) -> Vec<Complex<f64>> {
+    let n = c.len() - 1;
+    let eval = |z: Complex<f64>| {
+        let mut p = c[n];
+        let mut dp = Complex::new(0.0, 0.0);
+        for k in (0..n).rev() {
+            dp = dp * z + p;
+            p = p * z + c[k];
+        }
+        (p, dp)
+    };
+    let mut z: Vec<Complex<f64>> = (0..n)
+        .map(|k| Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * (k as f64 + 0.37) / n as f64))
+        .collect();
+    let mut done = vec![false; n];
+    for _ in 0..500 {
+        let mut all = true;
+        for k in 0..n {
+            if done[k] {
+                continue;
+            }
+            let (p, dp) = eval(z[k]);
+            if p.norm() == 0.0 {
+                done[k] = true;
+                continue;
+            }
+            let ratio = p / dp;
+            let mut sum = Complex::new(0.0, 0.0);
+            for j in 0..n {
+                if j != k {
+                    sum += Complex::new(1.0, 0.0) / (z[k] - z[j]);
+                }
+            }
+            let w = ratio / (Complex::new(1.0, 0.0) - ratio * sum);
+            if !w.re.is_finite() || !w.im.is_finite() {
+                done[k] = true;
+                continue;
+            }
+            z[k] -= w;
+            if w.norm() <= 1e-15 * z[k].norm().max(1e-300) {
+                done[k] = true;
+            } else {
+                all = false;
+            }
+        }
+        if all {
+            break;
+        }
+    }
+    z
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn aberth_finds_roots_of_unity_and_a_real_pair() {
+        // (z^2 - 1)(z - 2)(z - 0.5) = z^4 - 2.5 z^3 + 0 z^2 + 2.5 z - 1
+        let c: Vec<Complex<f64>> = [-1.0, 2.5, 0.0, -2.5, 1.0]
+            .iter()
+            .map(|&v| Complex::new(v, 0.0))
+            .collect();
+        let mut r: Vec<f64> = aberth_roots(&c).iter().map(|z| z.re).collect();
+        r.sort_by(f64::total_cmp);
+        for (got, want) in r.iter().zip([-1.0, 0.5, 1.0, 2.0]) {
+            assert!((got - want).abs() < 1e-12, "{r:?}");
+        }
+    }
+}

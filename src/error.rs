@@ -1,0 +1,67 @@
+//! Error types of the library. Each carries the numbers that explain it.
+//! A singularity met while mapping is data (NaN or a flag), not an error.
+
+use thiserror::Error;
+
+/// A design that cannot exist: which field, what value, what was expected.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("design.{field} = {value}: expected {expected}")]
+pub struct DesignError {
+    /// The `[design]` key at fault.
+    pub field: &'static str,
+    /// The offending value, as text.
+    pub value: String,
+    /// What would have been accepted.
+    pub expected: String,
+}
+
+/// Why one leg cannot reach a pose.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+pub enum Unreachable {
+    /// `|h_i| > l`: B_i is further from rail i than the leg is long.
+    #[error("leg {leg} cannot reach: |h_{leg}| = {h_abs:.6e} m exceeds l = {l:.6e} m by {excess:.3e} m")]
+    TooFar {
+        /// Leg, 1-based.
+        leg: usize,
+        /// Distance |h_i| of B_i from rail i (m).
+        h_abs: f64,
+        /// Leg length (m).
+        l: f64,
+        /// `|h_i| - l` (m), > 0.
+        excess: f64,
+    },
+    /// rho_i outside the stroke `[min, max]`.
+    #[error("leg {leg} out of stroke: rho_{leg} = {rho:.6e} m outside [{min}, {max}] m by {excess:.3e} m")]
+    Stroke {
+        /// Leg, 1-based.
+        leg: usize,
+        /// The joint coordinate the pose needs (m).
+        rho: f64,
+        /// Stroke lower bound (m).
+        min: f64,
+        /// Stroke upper bound (m).
+        max: f64,
+        /// Distance from rho to the stroke (m), > 0.
+        excess: f64,
+    },
+    /// A pose coordinate is NaN or infinite.
+    #[error("pose is not finite")]
+    NotFinite,
+}
+
+/// A working-mode number outside 1..=8.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+#[error("working mode {0} does not exist: expected 1..8")]
+pub struct BadMode(pub i64);
+
+/// An iterative method that stopped before it met its tolerance.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+#[error("{what} did not converge in {iters} iterations (residual {residual:.3e})")]
+pub struct NotConverged {
+    /// What was being solved.
+    pub what: &'static str,
+    /// Iterations spent.
+    pub iters: usize,
+    /// Residual reached.
+    pub residual: f64,
+}

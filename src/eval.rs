@@ -1,0 +1,153 @@
+//! One full evaluation of a pose: inverse kinematics, the Jacobians, the
+//! kappas, the singularity flags and optionally the statics. This is what
+//! `isoloci eval` prints and what a `poses` study writes.
+
+use crate::design::Design;
+use crate::error::Unreachable;
+use crate::geometry::Pose;
+use crate::ik::Posture;
+use crate::jacobian::Jacobians;
+use crate::mode::WorkingMode;
+use crate::statics::{Statics, actuator_forces};
+use nalgebra::{Matrix3, Vector3};
+use serde::Serialize;
+
+/// Loads for the statics part of an evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Load {
+    /// Actuator stiffnesses (N/m).
+    pub k: [f64; 3],
+    /// Wrench `(F_x, F_y, M_z)` at P (N, N, N·m).
+    pub wrench: [f64; 3],
+}
+
+/// The statics of an evaluated pose.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StaticsReport {
+    /// Actuator stiffnesses (N/m).
+    pub k: [f64; 3],
+    /// Wrench at P (N, N, N·m).
+    pub wrench: [f64; 3],
+    /// Compliance C (rows; m/N, m/(N·m), rad/N, rad/(N·m)); None when singular.
+    pub compliance: Option<[[f64; 3]; 3]>,
+    /// Cartesian stiffness K_x (rows; N/m, N/rad, N·m/rad); None when singular.
+    pub stiffness: Option<[[f64; 3]; 3]>,
+    /// Actuator forces f = -K⁻ᵀ·w (N); None at a parallel singularity.
+    pub actuator_forces: Option<[f64; 3]>,
+    /// Displacement C·w (m, m, rad); None when singular.
+    pub displacement: Option<[f64; 3]>,
+}
+
+/// Everything known about a reachable pose in one working mode.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Evaluation {
+    /// Always true (an unreachable pose gives [`Unreachable`] instead).
+    pub reachable: bool,
+    /// x of P (m).
+    pub x: f64,
+    /// y of P (m).
+    pub y: f64,
+    /// theta (rad).
+    pub theta: f64,
+    /// Working mode 1..8.
+    pub mode: WorkingMode,
+    /// Joint coordinates (m).
+    pub rho: [f64; 3],
+    /// Slider points A_i (m).
+    pub a: [[f64; 2]; 3],
+    /// Platform points B_i (m).
+    pub b: [[f64; 2]; 3],
+    /// m_i = l_i·e_i (m).
+    pub m: [f64; 3],
+    /// k_i = l_iᵀ·E·(p - b_i) (m²).
+    pub k_i: [f64; 3],
+    /// A (rows).
+    pub matrix_a: [[f64; 3]; 3],
+    /// Kbar = B⁻¹·Abar (rows); None at a serial singularity.
+    pub matrix_kbar: Option<[[f64; 3]; 3]>,
+    /// det A (m⁴).
+    pub det_a: f64,
+    /// det B (m³).
+    pub det_b: f64,
+    /// kappa(Abar).
+    pub kappa_a: f64,
+    /// kappa(B).
+    pub kappa_b: f64,
+    /// kappa(Kbar).
+    pub kappa_k: f64,
+    /// Characteristic length used (m).
+    #[serde(rename = "L")]
+    pub char_len: f64,
+    /// det A = 0 (kappa(Abar) <= 1e-9).
+    pub parallel_singular: bool,
+    /// Some m_i = 0 (kappa(B) <= 1e-9).
+    pub serial_singular: bool,
+    /// Statics, when loads were given.
+    #[serde(skip_serializing_if = "Option::is_none", flatten)]
+    pub statics: Option<StaticsReport>,
+}
+
+fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+}
+
+impl Evaluation {
+    /// Evaluates the posture `q` (with loads, if any).
+    pub fn of_posture(design: &Design, q: &Posture, load: Option<Load>) -> Evaluation {
+        let jac = Jacobians::new(q, design.char_len());
+        let statics = load.map(|ld| {
+            let st = Statics::new(&jac, ld.k);
+            let w = Vector3::from(ld.wrench);
+            StaticsReport {
+                k: ld.k,
+                wrench: ld.wrench,
+                compliance: st.map(|s| rows(&s.compliance)),
+                stiffness: st.map(|s| rows(&s.stiffness)),
+                actuator_forces: actuator_forces(&jac, w).map(|f| [f[0], f[1], f[2]]),
+                displacement: st.map(|s| {
+                    let d = s.displacement(w);
+                    [d[0], d[1], d[2]]
+                }),
+            }
+        });
+        Evaluation {
+            reachable: true,
+            x: q.pose.x,
+            y: q.pose.y,
+            theta: q.pose.theta,
+            mode: q.mode,
+            rho: q.rho,
+            a: q.a.map(|v| [v.x, v.y]),
+            b: q.b.map(|v| [v.x, v.y]),
+            m: q.m,
+            k_i: jac.k(),
+            matrix_a: jac.a_rows,
+            matrix_kbar: jac.kbar().map(|k| rows(&k)),
+            det_a: jac.det_a(),
+            det_b: jac.det_b(),
+            kappa_a: jac.kappa_a(),
+            kappa_b: jac.kappa_b(),
+            kappa_k: jac.kappa_k(),
+            char_len: design.char_len(),
+            parallel_singular: jac.parallel_singular(),
+            serial_singular: jac.serial_singular(),
+            statics,
+        }
+    }
+}
+
+impl Design {
+    /// Inverse kinematics and the full evaluation of `pose` in `mode`.
+    pub fn evaluate(&self, pose: Pose, mode: WorkingMode, load: Option<Load>) -> Result<Evaluation, Unreachable> {
+        let q = self.inverse(pose, mode)?;
+        Ok(Evaluation::of_posture(self, &q, load))
+    }
+
+    /// The three kappas `[kappa(Abar), kappa(B), kappa(Kbar)]` of `pose` in
+    /// `mode`, None when unreachable: the lean path used by maps and benches.
+    #[inline]
+    pub fn kappas(&self, pose: Pose, mode: WorkingMode) -> Option<[f64; 3]> {
+        let q = self.inverse(pose, mode).ok()?;
+        Some(Jacobians::new(&q, self.char_len()).kappas())
+    }
+}

@@ -1,0 +1,157 @@
+//! Inverse kinematics (`MODEL.md`, "Inverse kinematics and working modes").
+//!
+//! For a pose (x, y, theta): `h_i = n_i·(b_i - c_i)`, `s_i = e_i·(b_i - c_i)`;
+//! leg i reaches iff `|h_i| <= l`; then `m_i = sigma_i·sqrt(l² - h_i²)` and
+//! `rho_i = s_i - m_i`, so that `l_i = b_i - a_i = h_i·n_i + m_i·e_i`.
+
+use crate::design::Design;
+use crate::error::Unreachable;
+use crate::geometry::{Pose, V2};
+use crate::mode::WorkingMode;
+
+/// The full configuration of the mechanism at a reachable pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Posture {
+    /// The platform pose.
+    pub pose: Pose,
+    /// The working mode (signs of m_i).
+    pub mode: WorkingMode,
+    /// Actuated joint coordinates rho_i (m), from each rail's mid-point along e_i.
+    pub rho: [f64; 3],
+    /// Slider points A_i (m).
+    pub a: [V2; 3],
+    /// Platform points B_i (m).
+    pub b: [V2; 3],
+    /// Unit vectors from P to B_i.
+    pub u: [V2; 3],
+    /// Signed distance of B_i from rail i along n_i (m).
+    pub h: [f64; 3],
+    /// `m_i = l_i·e_i` (m): the diagonal of B.
+    pub m: [f64; 3],
+}
+
+impl Posture {
+    /// Leg vector `l_i = b_i - a_i` (m) of leg `i` (0-based).
+    #[inline]
+    pub fn leg(&self, i: usize) -> V2 {
+        self.b[i] - self.a[i]
+    }
+}
+
+/// Platform unit vectors `u_i = R(theta)·n_i`, from `cos theta`, `sin theta`.
+#[inline]
+pub(crate) fn platform_dirs(design: &Design, cos_t: f64, sin_t: f64) -> [V2; 3] {
+    let rails = design.rails();
+    std::array::from_fn(|i| {
+        let n = rails[i].n;
+        V2::new(cos_t * n.x - sin_t * n.y, sin_t * n.x + cos_t * n.y)
+    })
+}
+
+impl Design {
+    /// Inverse kinematics of `pose` in working mode `mode`.
+    ///
+    /// Fails with the first leg that cannot reach (lowest index), saying by
+    /// how much (`|h_i| - l`, or the distance to the stroke).
+    pub fn inverse(&self, pose: Pose, mode: WorkingMode) -> Result<Posture, Unreachable> {
+        if !(pose.x.is_finite() && pose.y.is_finite() && pose.theta.is_finite()) {
+            return Err(Unreachable::NotFinite);
+        }
+        let (sin_t, cos_t) = pose.theta.sin_cos();
+        let p = pose.p();
+        let u = platform_dirs(self, cos_t, sin_t);
+        let sigma = mode.signs();
+        let l = self.l();
+        let r = self.r();
+        let mut out = Posture {
+            pose,
+            mode,
+            rho: [0.0; 3],
+            a: [V2::zeros(); 3],
+            b: [V2::zeros(); 3],
+            u,
+            h: [0.0; 3],
+            m: [0.0; 3],
+        };
+        for (i, rail) in self.rails().iter().enumerate() {
+            let b = p + u[i] * r;
+            let rel = b - rail.c;
+            let h = rail.n.dot(&rel);
+            let s = rail.e.dot(&rel);
+            if h.abs() > l {
+                return Err(Unreachable::TooFar {
+                    leg: i + 1,
+                    h_abs: h.abs(),
+                    l,
+                    excess: h.abs() - l,
+                });
+            }
+            // (l - |h|)(l + |h|) keeps relative accuracy of m near |h| = l.
+            let m = sigma[i] * ((l - h.abs()) * (l + h.abs())).sqrt();
+            let rho = s - m;
+            if let Some([lo, hi]) = self.stroke()
+                && !(lo..=hi).contains(&rho)
+            {
+                let excess = if rho < lo { lo - rho } else { rho - hi };
+                return Err(Unreachable::Stroke {
+                    leg: i + 1,
+                    rho,
+                    min: lo,
+                    max: hi,
+                    excess,
+                });
+            }
+            out.b[i] = b;
+            out.h[i] = h;
+            out.m[i] = m;
+            out.rho[i] = rho;
+            out.a[i] = rail.point(rho);
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn legs_have_length_l_and_a_lies_on_its_rail() {
+        let d = Design::new(1.0, 2.0, 1.0).unwrap();
+        for mode in WorkingMode::ALL {
+            let q = d.inverse(Pose::new(0.2, -0.1, 0.3), mode).unwrap();
+            for i in 0..3 {
+                assert!((q.leg(i).norm() - 2.0).abs() < 1e-14);
+                let rail = d.rails()[i];
+                assert!(rail.n.dot(&(q.a[i] - rail.c)).abs() < 1e-14);
+                assert!((q.leg(i).dot(&rail.e) - q.m[i]).abs() < 1e-14);
+                assert_eq!(q.m[i].signum(), mode.signs()[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn unreachable_names_the_leg_and_the_excess() {
+        let d = Design::new(1.0, 2.0, 1.0).unwrap();
+        // P far below rail 1 (y = 1): B_1 = P + (0, 1) at y = -5, h_1 = -6.
+        let e = d.inverse(Pose::new(0.0, -6.0, 0.0), WorkingMode::ALL[0]).unwrap_err();
+        match e {
+            Unreachable::TooFar { leg, excess, .. } => {
+                assert_eq!(leg, 1);
+                assert!((excess - 4.0).abs() < 1e-12);
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn stroke_limits_are_enforced() {
+        let d = Design::new(1.0, 2.0, 1.0)
+            .unwrap()
+            .with_stroke(Some([-0.5, 0.5]))
+            .unwrap();
+        // At the home pose in WM1, rho_i = +l = 2 > 0.5.
+        let e = d.inverse(Pose::new(0.0, 0.0, 0.0), WorkingMode::ALL[0]).unwrap_err();
+        assert!(matches!(e, Unreachable::Stroke { leg: 1, .. }), "{e:?}");
+    }
+}

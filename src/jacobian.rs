@@ -1,0 +1,153 @@
+//! The Jacobian matrices A, B and their normalised forms (`MODEL.md`,
+//! "Jacobian matrices"; the paper's eqs. 5a-b and §3).
+//!
+//! Twist `t = (xdot, ydot, thetadot)`, joint rates `rhodot`: `A·t = B·rhodot`,
+//! row i of A is `[l_iᵀ, -k_i]` with `k_i = l_iᵀ·E·(p - b_i)`, and
+//! `B = diag(m_i)`. `Abar` divides A's third column by L; `Kbar = B⁻¹·Abar`
+//! maps the normalised twist `(xdot, ydot, L·thetadot)` to `rhodot`;
+//! physical `K = B⁻¹·A` and `J = K⁻¹`.
+
+use crate::conditioning::{kappa_diag, kappa_rows};
+use crate::geometry::cross;
+use crate::ik::Posture;
+use nalgebra::{Matrix3, Vector3};
+
+/// Kappa at or below which a matrix is flagged singular. Near a parallel
+/// singularity kappa(Abar) falls linearly with the distance, so 1e-9 flags
+/// poses within ~1e-9 of the mechanism's size of the locus.
+pub const SINGULAR_KAPPA: f64 = 1e-9;
+
+/// The Jacobian matrices at one posture.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Jacobians {
+    /// Rows `[l_ix, l_iy, -k_i]`: A (m, m, m²).
+    pub a_rows: [[f64; 3]; 3],
+    /// Diagonal of B: `m_i` (m).
+    pub m: [f64; 3],
+    /// Characteristic length L (m).
+    pub char_len: f64,
+}
+
+impl Jacobians {
+    /// A, B at `q` with characteristic length `char_len` (m).
+    pub fn new(q: &Posture, char_len: f64) -> Jacobians {
+        let p = q.pose.p();
+        let a_rows = std::array::from_fn(|i| {
+            let l = q.leg(i);
+            // k_i = l_iᵀ E (p - b_i) = -(l_i × (p - b_i)) in 2-D cross notation.
+            let k = -cross(l, p - q.b[i]);
+            [l.x, l.y, -k]
+        });
+        Jacobians {
+            a_rows,
+            m: q.m,
+            char_len,
+        }
+    }
+
+    /// `k_i = l_iᵀ·E·(p - b_i)` (m²).
+    pub fn k(&self) -> [f64; 3] {
+        self.a_rows.map(|r| -r[2])
+    }
+
+    /// A (direct-kinematics matrix).
+    pub fn a(&self) -> Matrix3<f64> {
+        rows_to_matrix(&self.a_rows)
+    }
+
+    /// B = diag(m_i).
+    pub fn b(&self) -> Matrix3<f64> {
+        Matrix3::from_diagonal(&Vector3::from(self.m))
+    }
+
+    /// Rows of Abar: A with the third column divided by L (all in m).
+    pub fn abar_rows(&self) -> [[f64; 3]; 3] {
+        self.a_rows.map(|r| [r[0], r[1], r[2] / self.char_len])
+    }
+
+    /// Abar = A·diag(1, 1, 1/L).
+    pub fn abar(&self) -> Matrix3<f64> {
+        rows_to_matrix(&self.abar_rows())
+    }
+
+    /// Kbar = B⁻¹·Abar (dimensionless), None at a serial singularity.
+    pub fn kbar(&self) -> Option<Matrix3<f64>> {
+        let ab = self.abar_rows();
+        self.row_scaled(&ab).map(|r| rows_to_matrix(&r))
+    }
+
+    /// Physical K = B⁻¹·A (rows: 1, 1, m), None at a serial singularity.
+    pub fn k_matrix(&self) -> Option<Matrix3<f64>> {
+        self.row_scaled(&self.a_rows).map(|r| rows_to_matrix(&r))
+    }
+
+    /// Physical J = K⁻¹ = A⁻¹·B, None at a parallel or serial singularity.
+    pub fn j_matrix(&self) -> Option<Matrix3<f64>> {
+        self.k_matrix()?.try_inverse()
+    }
+
+    fn row_scaled(&self, rows: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
+        if self.m.iter().any(|&m| m == 0.0) {
+            return None;
+        }
+        Some(std::array::from_fn(|i| rows[i].map(|v| v / self.m[i])))
+    }
+
+    /// det A (m⁴).
+    pub fn det_a(&self) -> f64 {
+        self.a().determinant()
+    }
+
+    /// det B = m_1·m_2·m_3 (m³).
+    pub fn det_b(&self) -> f64 {
+        self.m[0] * self.m[1] * self.m[2]
+    }
+
+    /// kappa(Abar).
+    pub fn kappa_a(&self) -> f64 {
+        kappa_rows(&self.abar_rows())
+    }
+
+    /// kappa(B) = min|m_i| / max|m_i|.
+    pub fn kappa_b(&self) -> f64 {
+        kappa_diag(self.m)
+    }
+
+    /// kappa(Kbar); 0 at a serial singularity.
+    ///
+    /// Rows are scaled by `m_min/m_i` rather than `1/m_i`: the same matrix up
+    /// to a factor, so the same kappa, with no overflow as `m_i -> 0`.
+    pub fn kappa_k(&self) -> f64 {
+        let i_min = (0..3)
+            .min_by(|&i, &j| self.m[i].abs().total_cmp(&self.m[j].abs()))
+            .unwrap_or(0);
+        let m_min = self.m[i_min];
+        if m_min == 0.0 {
+            return 0.0;
+        }
+        let ab = self.abar_rows();
+        let rows = std::array::from_fn(|i| ab[i].map(|v| v * (m_min / self.m[i])));
+        kappa_rows(&rows)
+    }
+
+    /// The three kappas `[kappa(Abar), kappa(B), kappa(Kbar)]`.
+    pub fn kappas(&self) -> [f64; 3] {
+        [self.kappa_a(), self.kappa_b(), self.kappa_k()]
+    }
+
+    /// det A = 0 (to [`SINGULAR_KAPPA`] in kappa(Abar)).
+    pub fn parallel_singular(&self) -> bool {
+        self.kappa_a() <= SINGULAR_KAPPA
+    }
+
+    /// Some m_i = 0 (to [`SINGULAR_KAPPA`] in kappa(B)).
+    pub fn serial_singular(&self) -> bool {
+        self.kappa_b() <= SINGULAR_KAPPA
+    }
+}
+
+fn rows_to_matrix(r: &[[f64; 3]; 3]) -> Matrix3<f64> {
+    Matrix3::new(
+        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+    )
+}

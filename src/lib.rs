@@ -1,0 +1,21 @@
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+pub mod conditioning;
+pub mod design;
+pub mod dk;
+pub mod error;
+pub mod eval;
+pub mod geometry;
+pub mod ik;
+pub mod jacobian;
+pub mod mode;
+pub mod statics;
+
+pub use design::{Design, DesignSpec, RReading};
+pub use error::{DesignError, Unreachable};
+pub use eval::{Evaluation, Load};
+pub use geometry::Pose;
+pub use ik::Posture;
+pub use jacobian::Jacobians;
+pub use mode::WorkingMode;
