@@ -8,8 +8,10 @@ pub mod error;
 pub mod eval;
 pub mod geometry;
 pub mod ik;
+pub mod isotropy;
 pub mod jacobian;
 pub mod mode;
+pub mod optimize;
 pub mod statics;
 
 pub use design::{Design, DesignSpec, RReading};
