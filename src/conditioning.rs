@@ -68,7 +68,7 @@ pub fn kappa(m: &Matrix3<f64>) -> f64 {
 /// [`kappa`] of the matrix with rows `m[0]`, `m[1]`, `m[2]`.
 #[inline]
 pub fn kappa_rows(m: &[[f64; 3]; 3]) -> f64 {
-    // kappa is scale invariant: bring the largest entry to 1, away from
+    // kappa is scale invariant: bring the largest entry near 1, away from
     // overflow and underflow in the cubes and squares below.
     let mut big = 0.0f64;
     for row in m {
@@ -76,13 +76,15 @@ pub fn kappa_rows(m: &[[f64; 3]; 3]) -> f64 {
             big = big.max(v.abs());
         }
     }
-    if !big.is_finite() {
+    if !big.is_finite() || m.iter().flatten().any(|v| v.is_nan()) {
         return f64::NAN;
     }
     if big == 0.0 {
         return 0.0;
     }
-    let s = 1.0 / big;
+    // A power of two, so that the scaling is exact (a singular matrix stays
+    // exactly singular).
+    let s = 2f64.powi(-(big.log2().ceil() as i32));
     let a: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| m[i][j] * s));
 
     // Cofactors C_ij as hi + lo pairs; adj M = Cᵀ.

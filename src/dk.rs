@@ -42,6 +42,7 @@ const SAME_SOLUTION: f64 = 1e-8;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Assembly {
     /// Platform pose, theta in (-pi, pi].
+    #[serde(flatten)]
     pub pose: Pose,
     /// Max over legs of `||b_i - a_i| - l|` (m).
     pub residual: f64,
@@ -50,8 +51,10 @@ pub struct Assembly {
     /// `m_i = l_i·e_i` (m).
     pub m: [f64; 3],
     /// det A (m⁴): its sign tells the two sides of a parallel singularity apart.
+    #[serde(rename = "det_A")]
     pub det_a: f64,
     /// kappa(Abar) at this solution.
+    #[serde(rename = "kappa_A")]
     pub kappa_a: f64,
 }
 

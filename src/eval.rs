@@ -12,22 +12,23 @@ use crate::statics::{Statics, actuator_forces};
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
-/// Loads for the statics part of an evaluation.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Loads for the statics part of an evaluation: the compliance needs `k`,
+/// the actuator forces need `wrench`, the displacement needs both.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Load {
     /// Actuator stiffnesses (N/m).
-    pub k: [f64; 3],
+    pub k: Option<[f64; 3]>,
     /// Wrench `(F_x, F_y, M_z)` at P (N, N, N·m).
-    pub wrench: [f64; 3],
+    pub wrench: Option<[f64; 3]>,
 }
 
 /// The statics of an evaluated pose.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StaticsReport {
-    /// Actuator stiffnesses (N/m).
-    pub k: [f64; 3],
-    /// Wrench at P (N, N, N·m).
-    pub wrench: [f64; 3],
+    /// Actuator stiffnesses (N/m), if given.
+    pub k: Option<[f64; 3]>,
+    /// Wrench at P (N, N, N·m), if given.
+    pub wrench: Option<[f64; 3]>,
     /// Compliance C (rows; m/N, m/(N·m), rad/N, rad/(N·m)); None when singular.
     pub compliance: Option<[[f64; 3]; 3]>,
     /// Cartesian stiffness K_x (rows; N/m, N/rad, N·m/rad); None when singular.
@@ -62,18 +63,25 @@ pub struct Evaluation {
     /// k_i = l_iᵀ·E·(p - b_i) (m²).
     pub k_i: [f64; 3],
     /// A (rows).
+    #[serde(rename = "A")]
     pub matrix_a: [[f64; 3]; 3],
     /// Kbar = B⁻¹·Abar (rows); None at a serial singularity.
+    #[serde(rename = "Kbar")]
     pub matrix_kbar: Option<[[f64; 3]; 3]>,
     /// det A (m⁴).
+    #[serde(rename = "det_A")]
     pub det_a: f64,
     /// det B (m³).
+    #[serde(rename = "det_B")]
     pub det_b: f64,
     /// kappa(Abar).
+    #[serde(rename = "kappa_A")]
     pub kappa_a: f64,
     /// kappa(B).
+    #[serde(rename = "kappa_B")]
     pub kappa_b: f64,
     /// kappa(Kbar).
+    #[serde(rename = "kappa_K")]
     pub kappa_k: f64,
     /// Characteristic length used (m).
     #[serde(rename = "L")]
@@ -95,16 +103,16 @@ impl Evaluation {
     /// Evaluates the posture `q` (with loads, if any).
     pub fn of_posture(design: &Design, q: &Posture, load: Option<Load>) -> Evaluation {
         let jac = Jacobians::new(q, design.char_len());
-        let statics = load.map(|ld| {
-            let st = Statics::new(&jac, ld.k);
-            let w = Vector3::from(ld.wrench);
+        let statics = load.filter(|ld| ld.k.is_some() || ld.wrench.is_some()).map(|ld| {
+            let st = ld.k.and_then(|k| Statics::new(&jac, k));
+            let w = ld.wrench.map(Vector3::from);
             StaticsReport {
                 k: ld.k,
                 wrench: ld.wrench,
                 compliance: st.map(|s| rows(&s.compliance)),
                 stiffness: st.map(|s| rows(&s.stiffness)),
-                actuator_forces: actuator_forces(&jac, w).map(|f| [f[0], f[1], f[2]]),
-                displacement: st.map(|s| {
+                actuator_forces: w.and_then(|w| actuator_forces(&jac, w)).map(|f| [f[0], f[1], f[2]]),
+                displacement: st.zip(w).map(|(s, w)| {
                     let d = s.displacement(w);
                     [d[0], d[1], d[2]]
                 }),

@@ -12,7 +12,12 @@ pub mod isotropy;
 pub mod jacobian;
 pub mod mode;
 pub mod optimize;
+pub mod output;
+pub mod run;
+pub mod scenario;
 pub mod statics;
+pub mod study;
+pub mod text;
 
 pub use design::{Design, DesignSpec, RReading};
 pub use error::{DesignError, Unreachable};

@@ -1,1 +1,208 @@
-fn main() {}
+//! The `isoloci` command line: parses arguments, calls the library, prints.
+//! Exit status: 0 success, 2 bad input (arguments, files, scenarios),
+//! 1 a failure while running (e.g. results could not be written).
+
+use anyhow::{Context, anyhow};
+use clap::{Parser, Subcommand};
+use isoloci::scenario::{Scenario, load_design};
+use isoloci::{Load, Pose, WorkingMode, text};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "isoloci",
+    version,
+    about = "Kinetostatic analysis of planar 3-PRR parallel manipulators"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Evaluate one pose: inverse kinematics, Jacobians, kappas, statics.
+    Eval {
+        /// TOML file with a [design] table (a scenario file works).
+        #[arg(long)]
+        design: PathBuf,
+        /// Pose X,Y,THETA (m, m, rad).
+        #[arg(long, value_parser = triple, allow_hyphen_values = true)]
+        pose: [f64; 3],
+        /// Working mode 1..8.
+        #[arg(long, value_parser = mode)]
+        mode: WorkingMode,
+        /// Actuator stiffness K or K1,K2,K3 (N/m), for the compliance.
+        #[arg(long, value_parser = stiffness)]
+        k: Option<[f64; 3]>,
+        /// Wrench FX,FY,MZ at P (N, N, N·m), for actuator forces.
+        #[arg(long, value_parser = triple, allow_hyphen_values = true)]
+        wrench: Option<[f64; 3]>,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Direct kinematics: every assembly mode for given joint coordinates.
+    Dk {
+        /// TOML file with a [design] table.
+        #[arg(long)]
+        design: PathBuf,
+        /// Joint coordinates R1,R2,R3 (m).
+        #[arg(long, value_parser = triple, allow_hyphen_values = true)]
+        rho: [f64; 3],
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Validate a scenario file and say what is wrong, where.
+    Check {
+        /// Scenario file.
+        file: PathBuf,
+    },
+    /// Run every study of a scenario.
+    Run {
+        /// Scenario file.
+        file: PathBuf,
+        /// Output folder (default results/<scenario file stem>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No progress output.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+}
+
+fn triple(s: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let bad = || format!("expected three comma-separated numbers like 0.1,-0.2,0.3, got {s:?}");
+    if parts.len() != 3 {
+        return Err(bad());
+    }
+    let mut out = [0.0; 3];
+    for (o, p) in out.iter_mut().zip(&parts) {
+        *o = p.parse::<f64>().map_err(|_| bad())?;
+        if !o.is_finite() {
+            return Err(format!("{p:?} is not a finite number (in {s:?})"));
+        }
+    }
+    Ok(out)
+}
+
+fn stiffness(s: &str) -> Result<[f64; 3], String> {
+    let k = if s.contains(',') {
+        triple(s)?
+    } else {
+        let v: f64 = s
+            .parse()
+            .map_err(|_| format!("expected a stiffness K or K1,K2,K3 in N/m, got {s:?}"))?;
+        [v; 3]
+    };
+    if k.iter().all(|v| v.is_finite() && *v > 0.0) {
+        Ok(k)
+    } else {
+        Err(format!("stiffnesses must be finite and > 0 N/m, got {s:?}"))
+    }
+}
+
+fn mode(s: &str) -> Result<WorkingMode, String> {
+    let n: i64 = s
+        .parse()
+        .map_err(|_| format!("expected a working mode 1..8, got {s:?}"))?;
+    WorkingMode::new(n).map_err(|e| e.to_string())
+}
+
+enum Failure {
+    Input(anyhow::Error),
+    Runtime(anyhow::Error),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match execute(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Runtime(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn json(v: &impl serde::Serialize) -> Result<(), Failure> {
+    let s = serde_json::to_string_pretty(v).map_err(|e| Failure::Runtime(e.into()))?;
+    println!("{s}");
+    Ok(())
+}
+
+fn execute(cmd: Command) -> Result<(), Failure> {
+    match cmd {
+        Command::Eval {
+            design,
+            pose,
+            mode,
+            k,
+            wrench,
+            json: as_json,
+        } => {
+            let d = load_design(&design).map_err(|e| Failure::Input(e.into()))?;
+            let pose = Pose::new(pose[0], pose[1], pose[2]);
+            match d.evaluate(pose, mode, Some(Load { k, wrench })) {
+                Ok(ev) if as_json => json(&ev)?,
+                Ok(ev) => print!("{}", text::evaluation(&d, &ev)),
+                Err(why) if as_json => json(&serde_json::json!({
+                    "reachable": false, "x": pose.x, "y": pose.y, "theta": pose.theta,
+                    "mode": mode, "why": why.to_string(),
+                }))?,
+                Err(why) => print!("{}", text::unreachable(&d, pose, mode, &why)),
+            }
+        }
+        Command::Dk {
+            design,
+            rho,
+            json: as_json,
+        } => {
+            let d = load_design(&design).map_err(|e| Failure::Input(e.into()))?;
+            let sols = d
+                .direct(rho)
+                .map_err(|e| Failure::Input(anyhow!(e).context(format!("--rho {},{},{}", rho[0], rho[1], rho[2]))))?;
+            if as_json {
+                json(&serde_json::json!({ "rho": rho, "solutions": sols }))?;
+            } else {
+                print!("{}", text::assemblies(&d, rho, &sols));
+            }
+        }
+        Command::Check { file } => {
+            let s = Scenario::load(&file).map_err(|e| Failure::Input(e.into()))?;
+            println!("{}: ok", file.display());
+            println!("design   {}", text::design_line(&s.design));
+            for (i, st) in s.spec.study.iter().enumerate() {
+                println!("study {:>2}  {:<24} kind = {}", i + 1, st.name(), st.kind());
+            }
+            if s.spec.study.is_empty() {
+                println!("(no [[study]] tables: `run` would only write the summary)");
+            }
+        }
+        Command::Run { file, out, quiet } => {
+            let s = Scenario::load(&file).map_err(|e| Failure::Input(e.into()))?;
+            let out = out.unwrap_or_else(|| isoloci::run::default_out_dir(&s));
+            let summary = isoloci::run::run(&s, &out, |i, n, name| {
+                if !quiet {
+                    eprintln!("[{i}/{n}] {name}");
+                }
+            })
+            .with_context(|| format!("running {}", file.display()))
+            .map_err(Failure::Runtime)?;
+            if !quiet {
+                for st in &summary.studies {
+                    eprintln!("  {:<24} {:>8.3} s  {}", st.name, st.seconds, st.output.summary);
+                }
+                eprintln!("results in {}", out.display());
+            }
+        }
+    }
+    Ok(())
+}

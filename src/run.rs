@@ -1,0 +1,100 @@
+//! `isoloci run`: every study of a scenario, into one results folder with a
+//! `summary.json` and a `report.md`. The folder is staged and swapped in
+//! only when every study has succeeded.
+
+use crate::output::{IoError, Staging, write_json};
+use crate::scenario::Scenario;
+use crate::study::{StudyOutput, run_study};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// One study's entry in `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyRecord {
+    /// Study name.
+    pub name: String,
+    /// Study kind.
+    pub kind: String,
+    /// Wall time (s).
+    pub seconds: f64,
+    /// What it wrote and found.
+    #[serde(flatten)]
+    pub output: StudyOutput,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// isoloci version that wrote it.
+    pub isoloci: &'static str,
+    /// Scenario file.
+    pub scenario: String,
+    /// The design as validated (R with its reading, L, stroke).
+    pub design: crate::design::DesignSpec,
+    /// The rail offset d the design resolves to (m).
+    pub rail_offset: f64,
+    /// The studies, in order.
+    pub studies: Vec<StudyRecord>,
+}
+
+/// The default output folder: `results/<scenario file stem>/`.
+pub fn default_out_dir(scenario: &Scenario) -> PathBuf {
+    Path::new("results").join(scenario.stem())
+}
+
+/// Runs every study of `scenario` into `out`; `progress` is told each
+/// study's name before it starts. On error nothing at `out` changes.
+pub fn run(scenario: &Scenario, out: &Path, mut progress: impl FnMut(usize, usize, &str)) -> Result<Summary, IoError> {
+    let staging = Staging::new(out)?;
+    let mut studies = Vec::new();
+    let n = scenario.spec.study.len();
+    for (i, spec) in scenario.spec.study.iter().enumerate() {
+        progress(i + 1, n, spec.name());
+        let t0 = Instant::now();
+        let output = run_study(&scenario.design, spec, staging.dir())?;
+        studies.push(StudyRecord {
+            name: spec.name().to_string(),
+            kind: spec.kind().to_string(),
+            seconds: t0.elapsed().as_secs_f64(),
+            output,
+        });
+    }
+    let summary = Summary {
+        isoloci: env!("CARGO_PKG_VERSION"),
+        scenario: scenario.path.display().to_string(),
+        design: scenario.design.spec(),
+        rail_offset: scenario.design.rail_offset(),
+        studies,
+    };
+    let report = report_md(scenario, &summary);
+    let report_path = staging.dir().join("report.md");
+    std::fs::write(&report_path, report).map_err(|source| IoError {
+        path: report_path,
+        source,
+    })?;
+    write_json(&staging.dir().join("summary.json"), &summary)?;
+    staging.commit()?;
+    Ok(summary)
+}
+
+fn report_md(scenario: &Scenario, summary: &Summary) -> String {
+    let d = &scenario.design;
+    let mut s = format!(
+        "# isoloci report: {}\n\nDesign: r = {} m, l = {} m, R = {} m read as the {} (rail offset d = {} m), L = {} m{}.\n\n",
+        scenario.path.display(),
+        d.r(),
+        d.l(),
+        d.big_r(),
+        d.reading().as_str(),
+        d.rail_offset(),
+        d.char_len(),
+        d.stroke()
+            .map_or_else(String::new, |[a, b]| format!(", stroke [{a}, {b}] m"))
+    );
+    for st in &summary.studies {
+        s += &st.output.report;
+        s += &format!("\n_Files: {}. {:.3} s._\n\n", st.output.files.join(", "), st.seconds);
+    }
+    s
+}

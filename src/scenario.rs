@@ -1,0 +1,477 @@
+//! Scenario files: a `[design]` table and a list of `[[study]]` tables
+//! (TOML; the format is documented in `docs/scenarios.md`).
+//!
+//! Every table rejects unknown keys. Errors name the file, the line and
+//! column, the key (through the line quoted) and what was expected; a
+//! semantic error (an impossible design, a duplicate study name) names its
+//! key path, such as `design.r` or `study[2].name`.
+
+use crate::design::{Design, DesignSpec};
+use crate::error::DesignError;
+use crate::mode::WorkingMode;
+use serde::Deserialize;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A whole scenario file, as written.
+#[derive(Debug, Clone)]
+pub struct ScenarioSpec {
+    /// The mechanism.
+    pub design: DesignSpec,
+    /// The studies, run in order.
+    pub study: Vec<StudySpec>,
+}
+
+/// One `[[study]]` table; `kind` selects the variant.
+#[derive(Debug, Clone)]
+pub enum StudySpec {
+    /// Evaluate listed poses in listed modes.
+    Poses(PosesSpec),
+    /// Direct kinematics of listed joint vectors.
+    DirectKinematics(DkSpec),
+    /// The best-conditioned (isotropic) pose of each working mode.
+    Isotropy(IsotropySpec),
+}
+
+/// Actuator stiffness: one value for all three actuators, or one each (N/m).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum Stiffness {
+    /// The same k for all actuators.
+    One(f64),
+    /// k_1, k_2, k_3.
+    Three([f64; 3]),
+}
+
+impl Stiffness {
+    /// The three stiffnesses (N/m).
+    pub fn values(self) -> [f64; 3] {
+        match self {
+            Stiffness::One(k) => [k; 3],
+            Stiffness::Three(k) => k,
+        }
+    }
+}
+
+fn all_modes() -> Vec<WorkingMode> {
+    WorkingMode::ALL.to_vec()
+}
+
+/// `kind = "poses"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PosesSpec {
+    /// Study name (also the stem of its output files).
+    pub name: String,
+    /// Poses `[x, y, theta]` (m, m, rad).
+    pub poses: Vec<[f64; 3]>,
+    /// Working modes to evaluate every pose in (default all eight).
+    #[serde(default = "all_modes")]
+    pub modes: Vec<WorkingMode>,
+    /// Actuator stiffness for the compliance (N/m).
+    #[serde(default)]
+    pub k: Option<Stiffness>,
+    /// Wrench `[F_x, F_y, M_z]` at P (N, N, N·m) for actuator forces and,
+    /// with `k`, the displacement.
+    #[serde(default)]
+    pub wrench: Option<[f64; 3]>,
+}
+
+/// `kind = "direct_kinematics"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DkSpec {
+    /// Study name.
+    pub name: String,
+    /// Joint vectors `[rho_1, rho_2, rho_3]` (m).
+    pub rho: Vec<[f64; 3]>,
+}
+
+/// `kind = "isotropy"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IsotropySpec {
+    /// Study name.
+    pub name: String,
+    /// Working modes to search (default all eight).
+    #[serde(default = "all_modes")]
+    pub modes: Vec<WorkingMode>,
+}
+
+impl StudySpec {
+    /// The study's name.
+    pub fn name(&self) -> &str {
+        match self {
+            StudySpec::Poses(s) => &s.name,
+            StudySpec::DirectKinematics(s) => &s.name,
+            StudySpec::Isotropy(s) => &s.name,
+        }
+    }
+
+    /// The study's kind, as written in the file.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            StudySpec::Poses(_) => "poses",
+            StudySpec::DirectKinematics(_) => "direct_kinematics",
+            StudySpec::Isotropy(_) => "isotropy",
+        }
+    }
+}
+
+/// A loaded and validated scenario.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Where it was read from.
+    pub path: PathBuf,
+    /// The design table as written.
+    pub spec: ScenarioSpec,
+    /// The validated design.
+    pub design: Design,
+}
+
+/// What is wrong with a scenario (or design) file, and where.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioError {
+    /// The file.
+    pub path: PathBuf,
+    /// 1-based line and column, when known.
+    pub location: Option<(usize, usize)>,
+    /// The key path, when known (`design.r`, `study[2].name`).
+    pub key: Option<String>,
+    /// The source line at fault, when known.
+    pub line_text: Option<String>,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.path.display())?;
+        if let Some((l, c)) = self.location {
+            write!(f, ":{l}:{c}")?;
+        }
+        write!(f, ": ")?;
+        if let Some(k) = &self.key {
+            write!(f, "{k}: ")?;
+        }
+        write!(f, "{}", self.message)?;
+        if let Some(t) = &self.line_text {
+            write!(f, " (at `{}`)", t.trim())?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+impl ScenarioError {
+    fn new(path: &Path, key: Option<String>, message: String) -> ScenarioError {
+        ScenarioError {
+            path: path.to_path_buf(),
+            location: None,
+            key,
+            line_text: None,
+            message,
+        }
+    }
+
+    fn from_toml(path: &Path, text: &str, e: &toml::de::Error) -> ScenarioError {
+        let mut out = ScenarioError::new(path, None, e.message().trim().replace('\n', " "));
+        if let Some(span) = e.span() {
+            out.locate(text, span.start);
+        }
+        out
+    }
+
+    /// Sets line, column and the quoted line from a byte offset into `text`.
+    fn locate(&mut self, text: &str, offset: usize) {
+        let mut start = offset.min(text.len());
+        while !text.is_char_boundary(start) {
+            start -= 1;
+        }
+        let before = &text[..start];
+        let line = before.matches('\n').count() + 1;
+        let col = before[before.rfind('\n').map_or(0, |i| i + 1)..].chars().count() + 1;
+        self.location = Some((line, col));
+        self.line_text = text
+            .lines()
+            .nth(line - 1)
+            .map(str::to_string)
+            .filter(|t| !t.trim().is_empty());
+    }
+
+    fn from_design(path: &Path, e: DesignError) -> ScenarioError {
+        ScenarioError::new(
+            path,
+            Some(format!("design.{}", e.field)),
+            format!("{} (expected {})", e.value, e.expected),
+        )
+    }
+}
+
+fn read(path: &Path) -> Result<String, ScenarioError> {
+    std::fs::read_to_string(path).map_err(|e| ScenarioError::new(path, None, format!("cannot read the file: {e}")))
+}
+
+/// Reads only the `[design]` table of any TOML file (other tables are
+/// ignored, so a scenario file works).
+pub fn load_design(path: &Path) -> Result<Design, ScenarioError> {
+    #[derive(Deserialize)]
+    struct DesignOnly {
+        design: Option<DesignSpec>,
+    }
+    let text = read(path)?;
+    let parsed: DesignOnly = toml::from_str(&text).map_err(|e| ScenarioError::from_toml(path, &text, &e))?;
+    let spec = parsed.design.ok_or_else(|| {
+        ScenarioError::new(
+            path,
+            Some("design".into()),
+            "no [design] table (expected r, l and R or rail_offset)".into(),
+        )
+    })?;
+    Design::from_spec(&spec).map_err(|e| ScenarioError::from_design(path, e))
+}
+
+/// A study name is a file stem: letters, digits, `_`, `-`, starting with a
+/// letter or digit.
+fn valid_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.len() <= 100
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        && name.chars().next().is_some_and(|c| c.is_ascii_alphanumeric())
+}
+
+impl Scenario {
+    /// Reads, parses and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = read(path)?;
+        Scenario::parse(path, &text)
+    }
+
+    /// Parses and validates scenario text (`path` is used in messages).
+    pub fn parse(path: &Path, text: &str) -> Result<Scenario, ScenarioError> {
+        let spec = parse_spec(path, text)?;
+        let design = Design::from_spec(&spec.design).map_err(|e| ScenarioError::from_design(path, e))?;
+        let mut seen = std::collections::HashSet::new();
+        for (i, s) in spec.study.iter().enumerate() {
+            let key = |k: &str| Some(format!("study[{}].{k}", i + 1));
+            if !valid_name(s.name()) {
+                return Err(ScenarioError::new(
+                    path,
+                    key("name"),
+                    format!(
+                        "{:?} is not a usable name (expected letters, digits, '_' or '-', used as a file name)",
+                        s.name()
+                    ),
+                ));
+            }
+            if !seen.insert(s.name().to_string()) {
+                return Err(ScenarioError::new(
+                    path,
+                    key("name"),
+                    format!(
+                        "{:?} is used by an earlier study (expected unique names: they name the output files)",
+                        s.name()
+                    ),
+                ));
+            }
+            validate_study(s).map_err(|(k, m)| ScenarioError::new(path, key(k), m))?;
+        }
+        Ok(Scenario {
+            path: path.to_path_buf(),
+            spec,
+            design,
+        })
+    }
+
+    /// The scenario file's stem (names the default output folder).
+    pub fn stem(&self) -> String {
+        self.path
+            .file_stem()
+            .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned())
+    }
+}
+
+/// The study kinds, as written in `kind = "..."`.
+pub const STUDY_KINDS: [&str; 3] = ["poses", "direct_kinematics", "isotropy"];
+
+/// Parses the document by hand at the top level so that every table is
+/// deserialised straight from its spanned source: serde's internally tagged
+/// enums buffer their content and would lose the line of a bad value.
+fn parse_spec(path: &Path, text: &str) -> Result<ScenarioSpec, ScenarioError> {
+    use serde::de::Deserialize as _;
+    use toml::de::{DeTable, DeValue, ValueDeserializer};
+    let err = |e: toml::de::Error| ScenarioError::from_toml(path, text, &e);
+    let at = |span: std::ops::Range<usize>, key: Option<String>, message: String| {
+        let mut out = ScenarioError::new(path, key, message);
+        out.locate(text, span.start);
+        out
+    };
+    let root = DeTable::parse(text).map_err(err)?;
+    let root_span = root.span();
+    let mut table = root.into_inner();
+    let design = table.remove("design").ok_or_else(|| {
+        at(
+            root_span.start..root_span.start,
+            Some("design".into()),
+            "no [design] table (expected r, l and R or rail_offset)".into(),
+        )
+    })?;
+    let design = DesignSpec::deserialize(ValueDeserializer::from(design)).map_err(err)?;
+    let mut study = Vec::new();
+    if let Some(list) = table.remove("study") {
+        let span = list.span();
+        let DeValue::Array(items) = list.into_inner() else {
+            return Err(at(span, Some("study".into()), "expected [[study]] tables".into()));
+        };
+        for (i, item) in items.into_iter().enumerate() {
+            let key = |k: &str| Some(format!("study[{}].{k}", i + 1));
+            let span = item.span();
+            let DeValue::Table(mut t) = item.into_inner() else {
+                return Err(at(span, key(""), "expected a [[study]] table".into()));
+            };
+            let kind = t.remove("kind").ok_or_else(|| {
+                at(
+                    span.clone(),
+                    key("kind"),
+                    format!("missing (expected one of {})", STUDY_KINDS.join(", ")),
+                )
+            })?;
+            let kind_span = kind.span();
+            let DeValue::String(kind) = kind.into_inner() else {
+                return Err(at(
+                    kind_span,
+                    key("kind"),
+                    format!("expected a string, one of {}", STUDY_KINDS.join(", ")),
+                ));
+            };
+            let de = || ValueDeserializer::from(toml::Spanned::new(span.clone(), DeValue::Table(t.clone())));
+            let spec = match kind.as_ref() {
+                "poses" => StudySpec::Poses(PosesSpec::deserialize(de()).map_err(err)?),
+                "direct_kinematics" => StudySpec::DirectKinematics(DkSpec::deserialize(de()).map_err(err)?),
+                "isotropy" => StudySpec::Isotropy(IsotropySpec::deserialize(de()).map_err(err)?),
+                other => {
+                    return Err(at(
+                        kind_span,
+                        key("kind"),
+                        format!(
+                            "unknown study kind {other:?} (expected one of {})",
+                            STUDY_KINDS.join(", ")
+                        ),
+                    ));
+                }
+            };
+            study.push(spec);
+        }
+    }
+    if let Some((k, v)) = table.into_iter().next() {
+        return Err(at(
+            v.span(),
+            Some(k.get_ref().to_string()),
+            "unknown top-level key (expected a [design] table and [[study]] tables)".into(),
+        ));
+    }
+    Ok(ScenarioSpec { design, study })
+}
+
+fn finite_all(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// Study-level checks that serde cannot express: (key, message).
+fn validate_study(s: &StudySpec) -> Result<(), (&'static str, String)> {
+    match s {
+        StudySpec::Poses(p) => {
+            if p.poses.is_empty() {
+                return Err(("poses", "empty (expected at least one [x, y, theta])".into()));
+            }
+            if let Some(i) = p.poses.iter().position(|q| !finite_all(q)) {
+                return Err((
+                    "poses",
+                    format!("entry {} is not finite (expected [x, y, theta] in m, m, rad)", i + 1),
+                ));
+            }
+            if p.modes.is_empty() {
+                return Err(("modes", "empty (expected working modes 1..8)".into()));
+            }
+            if let Some(k) = p.k.map(Stiffness::values)
+                && !k.iter().all(|v| v.is_finite() && *v > 0.0)
+            {
+                return Err(("k", format!("{k:?} (expected finite stiffnesses > 0, N/m)")));
+            }
+            if let Some(w) = p.wrench
+                && !finite_all(&w)
+            {
+                return Err((
+                    "wrench",
+                    format!("{w:?} (expected finite [F_x, F_y, M_z] in N, N, N·m)"),
+                ));
+            }
+        }
+        StudySpec::DirectKinematics(d) => {
+            if d.rho.is_empty() {
+                return Err(("rho", "empty (expected at least one [rho_1, rho_2, rho_3])".into()));
+            }
+            if let Some(i) = d.rho.iter().position(|q| !finite_all(q)) {
+                return Err(("rho", format!("entry {} is not finite (expected metres)", i + 1)));
+            }
+        }
+        StudySpec::Isotropy(s) => {
+            if s.modes.is_empty() {
+                return Err(("modes", "empty (expected working modes 1..8)".into()));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Scenario, ScenarioError> {
+        Scenario::parse(Path::new("t.toml"), text)
+    }
+
+    const DESIGN: &str = "[design]\nr = 1.0\nl = 2.0\nR = 2.0\n";
+
+    #[test]
+    fn a_minimal_scenario_parses() {
+        let s = parse(&format!(
+            "{DESIGN}[[study]]\nname = \"a\"\nkind = \"poses\"\nposes = [[0.0, 0.0, 0.0]]\n"
+        ))
+        .unwrap();
+        assert_eq!(s.spec.study.len(), 1);
+        assert_eq!(s.spec.study[0].kind(), "poses");
+    }
+
+    #[test]
+    fn unknown_keys_are_refused_with_their_line() {
+        let e = parse("[design]\nr = 1.0\nl = 2.0\nR = 2.0\nfoo = 3\n").unwrap_err();
+        assert!(e.message.contains("unknown field `foo`"), "{e}");
+        assert_eq!(e.location.map(|l| l.0), Some(5), "{e}");
+        let e = parse(&format!(
+            "{DESIGN}[[study]]\nname = \"a\"\nkind = \"poses\"\nposes = [[0.0, 0.0, 0.0]]\nresolutoin = 3\n"
+        ))
+        .unwrap_err();
+        assert!(e.message.contains("resolutoin"), "{e}");
+    }
+
+    #[test]
+    fn wrong_types_quote_the_line() {
+        let e = parse("[design]\nr = \"one\"\nl = 2.0\nR = 2.0\n").unwrap_err();
+        assert!(e.to_string().contains("r = \"one\""), "{e}");
+    }
+
+    #[test]
+    fn semantic_errors_name_the_key() {
+        let e = parse("[design]\nr = -1.0\nl = 2.0\nR = 2.0\n").unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("design.r"));
+        let two = format!(
+            "{DESIGN}[[study]]\nname = \"a\"\nkind = \"isotropy\"\n[[study]]\nname = \"a\"\nkind = \"isotropy\"\n"
+        );
+        assert_eq!(parse(&two).unwrap_err().key.as_deref(), Some("study[2].name"));
+        let bad_mode = format!("{DESIGN}[[study]]\nname = \"a\"\nkind = \"isotropy\"\nmodes = [9]\n");
+        assert!(parse(&bad_mode).unwrap_err().message.contains("working mode 9"));
+    }
+}
