@@ -1,1 +1,47 @@
-fn main() {}
+//! One full pose evaluation: inverse kinematics and the three kappas
+//! (kappa(Abar), kappa(B), kappa(Kbar)) — the inner loop of every map.
+//! Target (issue 2): >= 10 million evaluations per second on one core.
+//!
+//! History (Intel Xeon, Sapphire Rapids, 2 cores, KVM; `cargo bench --bench pose_eval`):
+//! - 2026-12-13: see README "Performance".
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use isoloci::{Design, Pose, WorkingMode};
+use std::hint::black_box;
+
+fn poses(design: &Design, n: usize) -> Vec<(Pose, WorkingMode)> {
+    // A deterministic spread of reachable poses in all modes.
+    let mut out = Vec::with_capacity(n);
+    let mut k = 0u64;
+    while out.len() < n {
+        k += 1;
+        let f = |s: u64| ((k.wrapping_mul(s) % 1000) as f64 / 1000.0) * 2.0 - 1.0;
+        let pose = Pose::new(0.8 * f(7919), 0.8 * f(104_729), 1.5 * f(1_299_709));
+        let mode = WorkingMode::ALL[(k % 8) as usize];
+        if design.inverse(pose, mode).is_ok() {
+            out.push((pose, mode));
+        }
+    }
+    out
+}
+
+fn bench(c: &mut Criterion) {
+    let design = Design::new(1.0, 2.0, 1.0).unwrap();
+    let set = poses(&design, 4096);
+    let mut g = c.benchmark_group("pose_eval");
+    g.throughput(Throughput::Elements(set.len() as u64));
+    g.bench_function("ik_and_three_kappas", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for &(pose, mode) in &set {
+                let k = design.kappas(black_box(pose), mode).unwrap();
+                acc += k[0] + k[1] + k[2];
+            }
+            black_box(acc)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -53,6 +53,7 @@ impl Design {
     ///
     /// Fails with the first leg that cannot reach (lowest index), saying by
     /// how much (`|h_i| - l`, or the distance to the stroke).
+    #[inline]
     pub fn inverse(&self, pose: Pose, mode: WorkingMode) -> Result<Posture, Unreachable> {
         if !(pose.x.is_finite() && pose.y.is_finite() && pose.theta.is_finite()) {
             return Err(Unreachable::NotFinite);

@@ -7,7 +7,7 @@
 //! maps the normalised twist `(xdot, ydot, L·thetadot)` to `rhodot`;
 //! physical `K = B⁻¹·A` and `J = K⁻¹`.
 
-use crate::conditioning::{kappa_diag, kappa_rows};
+use crate::conditioning::{inverse_power_of_two, kappa_diag, kappa_pair_unit, kappa_rows};
 use crate::geometry::cross;
 use crate::ik::Posture;
 use nalgebra::{Matrix3, Vector3};
@@ -30,6 +30,7 @@ pub struct Jacobians {
 
 impl Jacobians {
     /// A, B at `q` with characteristic length `char_len` (m).
+    #[inline]
     pub fn new(q: &Posture, char_len: f64) -> Jacobians {
         let p = q.pose.p();
         let a_rows = std::array::from_fn(|i| {
@@ -61,6 +62,7 @@ impl Jacobians {
     }
 
     /// Rows of Abar: A with the third column divided by L (all in m).
+    #[inline]
     pub fn abar_rows(&self) -> [[f64; 3]; 3] {
         self.a_rows.map(|r| [r[0], r[1], r[2] / self.char_len])
     }
@@ -109,6 +111,7 @@ impl Jacobians {
     }
 
     /// kappa(B) = min|m_i| / max|m_i|.
+    #[inline]
     pub fn kappa_b(&self) -> f64 {
         kappa_diag(self.m)
     }
@@ -118,21 +121,50 @@ impl Jacobians {
     /// Rows are scaled by `m_min/m_i` rather than `1/m_i`: the same matrix up
     /// to a factor, so the same kappa, with no overflow as `m_i -> 0`.
     pub fn kappa_k(&self) -> f64 {
-        let i_min = (0..3)
-            .min_by(|&i, &j| self.m[i].abs().total_cmp(&self.m[j].abs()))
-            .unwrap_or(0);
-        let m_min = self.m[i_min];
-        if m_min == 0.0 {
-            return 0.0;
-        }
-        let ab = self.abar_rows();
-        let rows = std::array::from_fn(|i| ab[i].map(|v| v * (m_min / self.m[i])));
-        kappa_rows(&rows)
+        self.kbar_scaled_rows().map_or(0.0, |rows| kappa_rows(&rows))
     }
 
-    /// The three kappas `[kappa(Abar), kappa(B), kappa(Kbar)]`.
+    /// Rows of `m_min·Kbar`; None at a serial singularity.
+    fn kbar_scaled_rows(&self) -> Option<[[f64; 3]; 3]> {
+        self.kbar_scaled_rows_of(&self.abar_rows())
+    }
+
+    #[inline]
+    fn kbar_scaled_rows_of(&self, ab: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
+        let a = self.m.map(f64::abs);
+        let m_min = if a[0] <= a[1] && a[0] <= a[2] {
+            self.m[0]
+        } else if a[1] <= a[2] {
+            self.m[1]
+        } else {
+            self.m[2]
+        };
+        if m_min == 0.0 {
+            return None;
+        }
+        Some(std::array::from_fn(|i| ab[i].map(|v| v * (m_min / self.m[i]))))
+    }
+
+    /// The three kappas `[kappa(Abar), kappa(B), kappa(Kbar)]`, with
+    /// kappa(Abar) and kappa(Kbar) computed together (about twice as fast as
+    /// separately; the same numbers).
+    #[inline]
     pub fn kappas(&self) -> [f64; 3] {
-        [self.kappa_a(), self.kappa_b(), self.kappa_k()]
+        // Every entry of Abar (and of m_min·Kbar) is at most l in size
+        // (|l_i| = l, |k_i|/L <= r·l/L); scaling by a power of two near 1/l is
+        // exact and brings them to order one for the unscaled kernel.
+        // max(|l_x|, |l_y|) of leg 1 is within a factor sqrt(2) of l.
+        let l = self.a_rows[0][0].abs().max(self.a_rows[0][1].abs());
+        let s = inverse_power_of_two(l);
+        let ab = self.abar_rows().map(|r| r.map(|v| v * s));
+        if !ab.iter().flatten().all(|v| v.is_finite()) || l == 0.0 {
+            return [f64::NAN, self.kappa_b(), f64::NAN];
+        }
+        let [ka, kk] = match &self.kbar_scaled_rows_of(&ab) {
+            Some(kb) => kappa_pair_unit(&ab, kb),
+            None => [kappa_pair_unit(&ab, &ab)[0], 0.0],
+        };
+        [ka, self.kappa_b(), kk]
     }
 
     /// det A = 0 (to [`SINGULAR_KAPPA`] in kappa(Abar)).

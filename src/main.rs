@@ -34,7 +34,7 @@ enum Command {
         #[arg(long, value_parser = mode)]
         mode: WorkingMode,
         /// Actuator stiffness K or K1,K2,K3 (N/m), for the compliance.
-        #[arg(long, value_parser = stiffness)]
+        #[arg(long, value_parser = stiffness, allow_hyphen_values = true)]
         k: Option<[f64; 3]>,
         /// Wrench FX,FY,MZ at P (N, N, N·m), for actuator forces.
         #[arg(long, value_parser = triple, allow_hyphen_values = true)]
@@ -118,7 +118,18 @@ enum Failure {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => e.exit(), // --help, --version
+        Err(e) => {
+            // clap's first paragraph names the argument and what was
+            // expected; its usage block and tips follow a blank line.
+            let text = e.render().to_string();
+            let first = text.split("\n\n").next().unwrap_or(&text).replace('\n', " ");
+            eprintln!("{} (see --help)", first.trim());
+            return ExitCode::from(2);
+        }
+    };
     match execute(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(e)) => {

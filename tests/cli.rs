@@ -1,0 +1,309 @@
+//! The command line as a user meets it: every kind of bad input gives a
+//! one-paragraph message naming the file, key or argument, and exit status 2
+//! (never a panic); `--json` output carries the documented keys; `run`
+//! never leaves a half-written result in place of a good one.
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use std::path::{Path, PathBuf};
+
+fn isoloci() -> Command {
+    Command::cargo_bin("isoloci").unwrap()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const DESIGN: &str = "[design]\nr = 1.0\nl = 2.0\nR = 2.0\n";
+
+/// Runs `args`, expects exit status 2 and a stderr that mentions every
+/// fragment, is one paragraph (no blank line inside) and has no backtrace.
+fn rejects(args: &[&str], fragments: &[&str]) {
+    let out = isoloci().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "args {args:?}: status {:?}, stderr {err}",
+        out.status
+    );
+    for f in fragments {
+        assert!(err.contains(f), "args {args:?}: stderr lacks {f:?}: {err}");
+    }
+    assert!(!err.contains("panicked") && !err.contains("RUST_BACKTRACE"), "{err}");
+    assert!(err.starts_with("error:"), "{err}");
+}
+
+#[test]
+fn bad_scenarios_are_refused_naming_file_key_and_expectation() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "syntax.toml",
+            "[design\nr = 1.0\n".into(),
+            vec!["syntax.toml:1:", "expected `]`"],
+        ),
+        (
+            "unknown.toml",
+            format!("{DESIGN}colour = 3\n"),
+            vec!["unknown.toml:5:", "unknown field `colour`", "expected one of"],
+        ),
+        (
+            "type.toml",
+            "[design]\nr = \"one\"\nl = 2.0\nR = 2.0\n".into(),
+            vec!["type.toml:2:", "r = \"one\"", "expected f64"],
+        ),
+        (
+            "negative.toml",
+            "[design]\nr = -1.0\nl = 2.0\nR = 2.0\n".into(),
+            vec!["negative.toml", "design.r", "-1", "> 0"],
+        ),
+        (
+            "both.toml",
+            format!("{DESIGN}rail_offset = 1.0\n"),
+            vec!["both.toml", "design.rail_offset", "not both"],
+        ),
+        (
+            "stroke.toml",
+            format!("{DESIGN}stroke = [1.0, -1.0]\n"),
+            vec!["stroke.toml", "design.stroke", "rho_min < rho_max"],
+        ),
+        (
+            "nodesign.toml",
+            "[[study]]\nname = \"a\"\nkind = \"isotropy\"\n".into(),
+            vec!["nodesign.toml", "[design]"],
+        ),
+        (
+            "kind.toml",
+            format!("{DESIGN}[[study]]\nname = \"a\"\nkind = \"mapp\"\n"),
+            vec!["kind.toml:7:", "study[1].kind", "\"mapp\"", "poses"],
+        ),
+        (
+            "study_key.toml",
+            format!("{DESIGN}[[study]]\nname = \"a\"\nkind = \"poses\"\nposes = [[0.0, 0.0, 0.0]]\nmode = 1\n"),
+            vec!["study_key.toml:9:", "unknown field `mode`", "modes"],
+        ),
+        (
+            "study_type.toml",
+            format!("{DESIGN}[[study]]\nname = \"a\"\nkind = \"poses\"\nposes = [[0.0, 0.0]]\n"),
+            vec!["study_type.toml:8:", "poses = [[0.0, 0.0]]", "length 3"],
+        ),
+        (
+            "mode9.toml",
+            format!("{DESIGN}[[study]]\nname = \"a\"\nkind = \"isotropy\"\nmodes = [1, 9]\n"),
+            vec!["mode9.toml:8:", "working mode 9", "1..8"],
+        ),
+        (
+            "dup.toml",
+            format!(
+                "{DESIGN}[[study]]\nname = \"a\"\nkind = \"isotropy\"\n[[study]]\nname = \"a\"\nkind = \"isotropy\"\n"
+            ),
+            vec!["dup.toml", "study[2].name", "unique"],
+        ),
+    ];
+    for (name, text, fragments) in &cases {
+        let p = write(d, name, text);
+        let p = p.to_str().unwrap();
+        rejects(&["check", p], fragments);
+        rejects(&["run", p, "--out", d.join("out").to_str().unwrap()], fragments);
+    }
+    rejects(
+        &["check", d.join("missing.toml").to_str().unwrap()],
+        &["missing.toml", "cannot read"],
+    );
+    // A design file with an error is refused by eval and dk too.
+    let neg = d.join("negative.toml");
+    rejects(
+        &[
+            "eval",
+            "--design",
+            neg.to_str().unwrap(),
+            "--pose",
+            "0,0,0",
+            "--mode",
+            "1",
+        ],
+        &["design.r"],
+    );
+    rejects(
+        &["dk", "--design", neg.to_str().unwrap(), "--rho", "0,0,0"],
+        &["design.r"],
+    );
+}
+
+#[test]
+fn bad_arguments_are_refused_naming_the_argument() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "d.toml", DESIGN);
+    let f = f.to_str().unwrap();
+    rejects(
+        &["eval", "--design", f, "--pose", "0,0", "--mode", "1"],
+        &["--pose", "three comma-separated numbers"],
+    );
+    rejects(
+        &["eval", "--design", f, "--pose", "0,a,0", "--mode", "1"],
+        &["--pose", "\"0,a,0\""],
+    );
+    rejects(
+        &["eval", "--design", f, "--pose", "0,nan,0", "--mode", "1"],
+        &["--pose", "finite"],
+    );
+    rejects(
+        &["eval", "--design", f, "--pose", "0,0,0", "--mode", "9"],
+        &["--mode", "working mode 9"],
+    );
+    rejects(
+        &["eval", "--design", f, "--pose", "0,0,0", "--mode", "1", "--k", "-5"],
+        &["--k", "> 0"],
+    );
+    rejects(
+        &[
+            "eval", "--design", f, "--pose", "0,0,0", "--mode", "1", "--wrench", "1,2",
+        ],
+        &["--wrench"],
+    );
+    rejects(&["dk", "--design", f, "--rho", "1,2"], &["--rho"]);
+    rejects(&["eval", "--pose", "0,0,0", "--mode", "1"], &["--design"]);
+}
+
+#[test]
+fn eval_json_has_the_documented_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "d.toml", DESIGN);
+    let out = isoloci()
+        .args([
+            "eval",
+            "--design",
+            f.to_str().unwrap(),
+            "--pose=-0.1,0.2,0.3",
+            "--mode",
+            "2",
+        ])
+        .args(["--k", "1e4", "--wrench", "1,0,0.5", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "reachable",
+        "rho",
+        "m",
+        "det_A",
+        "det_B",
+        "kappa_A",
+        "kappa_B",
+        "kappa_K",
+        "L",
+        "parallel_singular",
+        "serial_singular",
+        "compliance",
+        "actuator_forces",
+        "displacement",
+    ] {
+        assert!(v.get(key).is_some_and(|x| !x.is_null()), "missing {key}: {v}");
+    }
+    assert_eq!(v["reachable"], true);
+    assert_eq!(v["compliance"].as_array().unwrap().len(), 3);
+    // The displacement is C·w with the C printed.
+    let c: Vec<Vec<f64>> = serde_json::from_value(v["compliance"].clone()).unwrap();
+    let d: Vec<f64> = serde_json::from_value(v["displacement"].clone()).unwrap();
+    let w = [1.0, 0.0, 0.5];
+    for i in 0..3 {
+        let cw: f64 = (0..3).map(|j| c[i][j] * w[j]).sum();
+        assert!((cw - d[i]).abs() <= 1e-12 * cw.abs().max(1e-12));
+    }
+    // An unreachable pose is an answer, not an error.
+    let out = isoloci()
+        .args([
+            "eval",
+            "--design",
+            f.to_str().unwrap(),
+            "--pose",
+            "9,9,0",
+            "--mode",
+            "1",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["reachable"], false);
+    assert!(v["why"].as_str().unwrap().contains("leg"));
+}
+
+#[test]
+fn dk_json_lists_every_solution_with_its_mode() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "d.toml", DESIGN);
+    let out = isoloci()
+        .args(["dk", "--design", f.to_str().unwrap(), "--rho=0.3,-0.4,1.1", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let sols = v["solutions"].as_array().unwrap();
+    assert!(!sols.is_empty());
+    for s in sols {
+        for key in ["x", "y", "theta", "mode", "det_A", "residual"] {
+            assert!(s.get(key).is_some(), "missing {key}: {s}");
+        }
+        assert!(s["residual"].as_f64().unwrap() < 1e-9);
+    }
+    // The text form is labelled, with units.
+    isoloci()
+        .args(["dk", "--design", f.to_str().unwrap(), "--rho", "2,2,2"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("assembly mode").and(predicate::str::contains("x (m)")));
+}
+
+#[test]
+fn a_failed_run_keeps_the_previous_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let good = write(
+        d,
+        "s.toml",
+        &format!("{DESIGN}[[study]]\nname = \"p\"\nkind = \"poses\"\nposes = [[0.0, 0.0, 0.0]]\nmodes = [1]\n"),
+    );
+    let out = d.join("results");
+    isoloci()
+        .args(["run", good.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"])
+        .assert()
+        .success();
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(out.join("p.csv").exists() && out.join("p.json").exists() && out.join("report.md").exists());
+    // The same file made invalid: refused, and the old results stay whole.
+    std::fs::write(&good, format!("{DESIGN}[[study]]\nname = \"p\"\nkind = \"poses\"\n")).unwrap();
+    isoloci()
+        .args(["run", good.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .assert()
+        .code(2);
+    assert_eq!(std::fs::read_to_string(out.join("summary.json")).unwrap(), summary);
+    // A study that cannot write its files (the output folder is a file).
+    let blocker = write(d, "blocker", "not a folder");
+    let out2 = blocker.join("sub");
+    std::fs::write(
+        &good,
+        format!("{DESIGN}[[study]]\nname = \"p\"\nkind = \"poses\"\nposes = [[0.0, 0.0, 0.0]]\n"),
+    )
+    .unwrap();
+    let o = isoloci()
+        .args(["run", good.to_str().unwrap(), "--out", out2.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("blocker"));
+    // No staging folders are left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(d)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".partial-"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}

@@ -1,0 +1,46 @@
+//! Every shipped scenario in `scenarios/` parses and validates, and the ones
+//! marked quick (all of them, for now) run end to end into a temporary
+//! folder, writing the files their summary lists.
+
+use isoloci::scenario::Scenario;
+use std::path::Path;
+
+fn shipped() -> Vec<std::path::PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut v: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    v.sort();
+    assert!(!v.is_empty(), "no scenarios in {}", dir.display());
+    v
+}
+
+#[test]
+fn every_shipped_scenario_validates() {
+    for p in shipped() {
+        let s = Scenario::load(&p).unwrap_or_else(|e| panic!("{e}"));
+        assert!(!s.spec.study.is_empty(), "{} has no studies", p.display());
+    }
+}
+
+#[test]
+fn the_quick_scenario_runs_end_to_end() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/quick.toml");
+    let s = Scenario::load(&p).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("quick");
+    let summary = isoloci::run::run(&s, &out, |_, _, _| {}).unwrap();
+    assert_eq!(summary.studies.len(), s.spec.study.len());
+    for st in &summary.studies {
+        for f in &st.output.files {
+            let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+            assert!(meta.len() > 0, "{f} is empty");
+        }
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(v["studies"].as_array().unwrap().len(), s.spec.study.len());
+    assert!(out.join("report.md").exists());
+}
