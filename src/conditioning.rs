@@ -289,10 +289,10 @@ fn jacobi_lambda_max(g: [f64; 6]) -> f64 {
                 row[p] = c * x - s * y;
                 row[q] = s * x + c * y;
             }
+            let (rp, rq) = (a[p], a[q]);
             for k in 0..3 {
-                let (x, y) = (a[p][k], a[q][k]);
-                a[p][k] = c * x - s * y;
-                a[q][k] = s * x + c * y;
+                a[p][k] = c * rp[k] - s * rq[k];
+                a[q][k] = s * rp[k] + c * rq[k];
             }
         }
     }

@@ -89,7 +89,7 @@ impl Jacobians {
     }
 
     fn row_scaled(&self, rows: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
-        if self.m.iter().any(|&m| m == 0.0) {
+        if self.m.contains(&0.0) {
             return None;
         }
         Some(std::array::from_fn(|i| rows[i].map(|v| v / self.m[i])))

@@ -104,9 +104,9 @@ proptest! {
         let mode2 = mode.flipped().permuted(sigma);
         prop_assert_eq!(mode2.number() as i64, if k <= 4 { k + 4 } else { k - 4 });
         let q2 = design.inverse(Pose::new(p2.x, p2.y, -pose.theta), mode2).expect("mirrored pose is reachable");
-        for i in 0..3 {
-            prop_assert!((q2.rho[sigma[i]] + q.rho[i]).abs() <= 1e-12 * design.scale());
-            prop_assert!((q2.m[sigma[i]] + q.m[i]).abs() <= 1e-12 * design.scale());
+        for (i, &si) in sigma.iter().enumerate() {
+            prop_assert!((q2.rho[si] + q.rho[i]).abs() <= 1e-12 * design.scale());
+            prop_assert!((q2.m[si] + q.m[i]).abs() <= 1e-12 * design.scale());
         }
         let k1 = Jacobians::new(&q, design.char_len()).kappas();
         let k2 = Jacobians::new(&q2, design.char_len()).kappas();
