@@ -17,7 +17,8 @@ fn poses(design: &Design, n: usize) -> Vec<(Pose, WorkingMode)> {
         k += 1;
         let f = |s: u64| ((k.wrapping_mul(s) % 1000) as f64 / 1000.0) * 2.0 - 1.0;
         let pose = Pose::new(0.8 * f(7919), 0.8 * f(104_729), 1.5 * f(1_299_709));
-        let mode = WorkingMode::ALL[(k % 8) as usize];
+        // Consecutive pairs share a mode (the paired benchmark needs it).
+        let mode = WorkingMode::ALL[(out.len() / 2) % 8];
         if design.inverse(pose, mode).is_ok() {
             out.push((pose, mode));
         }
@@ -36,6 +37,24 @@ fn bench(c: &mut Criterion) {
             for &(pose, mode) in &set {
                 let k = design.kappas(black_box(pose), mode).unwrap();
                 acc += k[0] + k[1] + k[2];
+            }
+            black_box(acc)
+        })
+    });
+    // The map loops evaluate poses two at a time (same numbers).
+    g.bench_function("ik_and_three_kappas_paired", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for w in set.chunks_exact(2) {
+                let (p1, m1) = w[0];
+                let (p2, _) = w[1];
+                for k in design
+                    .kappas_pair([black_box(p1), black_box(p2)], m1)
+                    .into_iter()
+                    .flatten()
+                {
+                    acc += k[0] + k[1] + k[2];
+                }
             }
             black_box(acc)
         })

@@ -124,48 +124,63 @@ pub(crate) fn inverse_power_of_two(v: f64) -> f64 {
 /// a known power-of-two scale such as the mechanism's leg length).
 #[inline(always)]
 pub(crate) fn kappa_pair_unit(m1: &[[f64; 3]; 3], m2: &[[f64; 3]; 3]) -> [f64; 2] {
-    let ms = [m1, m2];
-    let mut cof = [[[0.0; 3]; 3]; 2];
-    let mut det = [0.0; 2];
-    for lane in 0..2 {
-        let a = ms[lane];
-        // Cofactors C_ij as hi + lo pairs (Kahan); adj M = Cᵀ.
-        let c = |r0: usize, r1: usize, c0: usize, c1: usize| diff_prod(a[r0][c0], a[r1][c1], a[r0][c1], a[r1][c0]);
-        let (c00, l00) = c(1, 2, 1, 2);
-        let (c01, l01) = c(1, 2, 2, 0);
-        let (c02, l02) = c(1, 2, 0, 1);
-        let sum = |(hi, lo): (f64, f64)| hi + lo;
-        // det M = sum_j a_0j (C_0j + l_0j), compensated.
-        let (p0, e0) = two_prod(a[0][0], c00);
-        let (p1, e1) = two_prod(a[0][1], c01);
-        let (p2, e2) = two_prod(a[0][2], c02);
-        let (s01, t01) = two_sum(p0, p1);
-        let (s012, t012) = two_sum(s01, p2);
-        let tail = e0 + e1 + e2 + t01 + t012 + a[0][0] * l00 + a[0][1] * l01 + a[0][2] * l02;
-        det[lane] = (s012 + tail).abs();
-        // adj M = Cᵀ has the singular values of C, so C itself will do.
-        cof[lane] = [
-            [c00 + l00, c01 + l01, c02 + l02],
-            [sum(c(2, 0, 1, 2)), sum(c(2, 0, 2, 0)), sum(c(2, 0, 0, 1))],
-            [sum(c(0, 1, 1, 2)), sum(c(0, 1, 2, 0)), sum(c(0, 1, 0, 1))],
-        ];
-    }
-    let grams = [gram(m1), gram(&cof[0]), gram(m2), gram(&cof[1])];
-    let lam = lambda_max_sym4(std::array::from_fn(|e| std::array::from_fn(|l| grams[l][e])));
-    let mut out = [0.0; 2];
-    for lane in 0..2 {
-        let k = det[lane] / (lam[2 * lane] * lam[2 * lane + 1]).sqrt();
-        out[lane] = if det[lane] == 0.0 { 0.0 } else { k.min(1.0) };
-    }
-    out
+    kappa_unit::<2, 4>([m1, m2])
 }
 
-/// The Gram matrix of columns `MᵀM` of the matrix with rows `m`, as
-/// `[g00, g11, g22, g01, g02, g12]`.
+/// [`kappa_pair_unit`] for N matrices at once; `L` must be `2·N` (the
+/// largest eigenvalues of `MᵀM` and of `CᵀC` for each, in lanes). Every
+/// step runs lane-major (`[f64; N]` per entry), so the compiler can keep the
+/// N matrices in SIMD registers throughout.
 #[inline(always)]
-fn gram(m: &[[f64; 3]; 3]) -> [f64; 6] {
-    let col = |j: usize, k: usize| m[0][j] * m[0][k] + m[1][j] * m[1][k] + m[2][j] * m[2][k];
-    [col(0, 0), col(1, 1), col(2, 2), col(0, 1), col(0, 2), col(1, 2)]
+pub(crate) fn kappa_unit<const N: usize, const L: usize>(ms: [&[[f64; 3]; 3]; N]) -> [f64; N] {
+    debug_assert_eq!(L, 2 * N);
+    type Lanes<const N: usize> = [f64; N];
+    let a: [[Lanes<N>; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| std::array::from_fn(|l| ms[l][i][j])));
+    // Cofactor C_ij = a[r0][c0]·a[r1][c1] - a[r0][c1]·a[r1][c0] as hi + lo
+    // lanes (Kahan); adj M = Cᵀ has the singular values of C.
+    let cof = |r0: usize, r1: usize, c0: usize, c1: usize| -> (Lanes<N>, Lanes<N>) {
+        let mut hi = [0.0; N];
+        let mut lo = [0.0; N];
+        for l in 0..N {
+            (hi[l], lo[l]) = diff_prod(a[r0][c0][l], a[r1][c1][l], a[r0][c1][l], a[r1][c0][l]);
+        }
+        (hi, lo)
+    };
+    let add = |(hi, lo): (Lanes<N>, Lanes<N>)| -> Lanes<N> { std::array::from_fn(|l| hi[l] + lo[l]) };
+    let (c00, l00) = cof(1, 2, 1, 2);
+    let (c01, l01) = cof(1, 2, 2, 0);
+    let (c02, l02) = cof(1, 2, 0, 1);
+    let c = [
+        [add((c00, l00)), add((c01, l01)), add((c02, l02))],
+        [add(cof(2, 0, 1, 2)), add(cof(2, 0, 2, 0)), add(cof(2, 0, 0, 1))],
+        [add(cof(0, 1, 1, 2)), add(cof(0, 1, 2, 0)), add(cof(0, 1, 0, 1))],
+    ];
+    // det M = sum_j a_0j (C_0j + l_0j), compensated.
+    let mut det = [0.0; N];
+    for l in 0..N {
+        let (p0, e0) = two_prod(a[0][0][l], c00[l]);
+        let (p1, e1) = two_prod(a[0][1][l], c01[l]);
+        let (p2, e2) = two_prod(a[0][2][l], c02[l]);
+        let (s01, t01) = two_sum(p0, p1);
+        let (s012, t012) = two_sum(s01, p2);
+        let tail = e0 + e1 + e2 + t01 + t012 + a[0][0][l] * l00[l] + a[0][1][l] * l01[l] + a[0][2][l] * l02[l];
+        det[l] = (s012 + tail).abs();
+    }
+    // Gram matrices of columns, [g00, g11, g22, g01, g02, g12]: lanes 0..N
+    // for M, N..2N for C.
+    const PAIRS: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
+    let g: [[f64; L]; 6] = std::array::from_fn(|e| {
+        let (j, k) = PAIRS[e];
+        std::array::from_fn(|lane| {
+            let (m, l) = if lane < N { (&a, lane) } else { (&c, lane - N) };
+            m[0][j][l] * m[0][k][l] + m[1][j][l] * m[1][k][l] + m[2][j][l] * m[2][k][l]
+        })
+    });
+    let lam = lambda_max_sym_lanes::<L>(g);
+    std::array::from_fn(|l| {
+        let k = det[l] / (lam[l] * lam[N + l]).sqrt();
+        if det[l] == 0.0 { 0.0 } else { k.min(1.0) }
+    })
 }
 
 /// Below this value of `r` (the trigonometric formula's `cos 3phi`), the two
@@ -178,17 +193,17 @@ const R_NEAR_DOUBLE_TOP: f64 = -1.0 + 1e-3;
 /// `[g00, g11, g22, g01, g02, g12]`.
 #[cfg(test)]
 fn lambda_max_sym(g: [f64; 6]) -> f64 {
-    lambda_max_sym4(std::array::from_fn(|e| [g[e]; 4]))[0]
+    lambda_max_sym_lanes::<1>(std::array::from_fn(|e| [g[e]]))[0]
 }
 
-/// [`lambda_max_sym`] of four matrices, entry-major (`g[entry][lane]`), in
+/// [`lambda_max_sym`] of L matrices, entry-major (`g[entry][lane]`), in
 /// branch-free lock-step; lanes near a double top eigenvalue are redone by
 /// Jacobi afterwards.
 #[inline(always)]
-fn lambda_max_sym4(g: [[f64; 4]; 6]) -> [f64; 4] {
-    let mut out = [0.0; 4];
-    let mut r_all = [0.0; 4];
-    for l in 0..4 {
+fn lambda_max_sym_lanes<const L: usize>(g: [[f64; L]; 6]) -> [f64; L] {
+    let mut out = [0.0; L];
+    let mut r_all = [0.0; L];
+    for l in 0..L {
         let [g00, g11, g22, g01, g02, g12] = [g[0][l], g[1][l], g[2][l], g[3][l], g[4][l], g[5][l]];
         // Multiplications by rounded 1/3 and 1/6 rather than divisions: the
         // result moves by an ulp at most, the latency chain shrinks.
@@ -207,7 +222,7 @@ fn lambda_max_sym4(g: [[f64; 4]; 6]) -> [f64; 4] {
         r_all[l] = r;
         out[l] = q + 2.0 * p * cos_third_acos(r.max(R_NEAR_DOUBLE_TOP));
     }
-    for l in 0..4 {
+    for l in 0..L {
         if r_all[l] < R_NEAR_DOUBLE_TOP {
             out[l] = jacobi_lambda_max([g[0][l], g[1][l], g[2][l], g[3][l], g[4][l], g[5][l]]);
         }

@@ -20,6 +20,15 @@
 //! then polished by Newton's method on the three leg equations, whose
 //! Jacobian is exactly A. A solution is kept only if its residual is below
 //! [`ACCEPT_RESIDUAL`] (relative to the design's size).
+//!
+//! Near a parallel singularity two assembly modes nearly coincide (a fold):
+//! Aberth may return the pair as complex roots whose arguments both lie
+//! between the real ones, and Newton from both lands on one root. Every
+//! solution with a nearly singular A is therefore also used to start a
+//! search for its partner along A's null direction (quadratic model of the
+//! leg equations). At an architecture singularity (slider triangle congruent
+//! to the platform) there is a continuum of poses: reported as
+//! [`DkError::Degenerate`].
 
 use crate::design::Design;
 use crate::error::Unreachable;
@@ -32,7 +41,12 @@ use serde::Serialize;
 
 /// Residual (max over legs of `||b_i - a_i| - l|`, relative to
 /// [`Design::scale`]) below which a polished candidate counts as a solution.
-pub const ACCEPT_RESIDUAL: f64 = 1e-10;
+///
+/// A converged Newton iterate closes the legs to a few ulps (~1e-16) even
+/// next to a fold; a looser threshold accepts points that are not roots:
+/// at distance δ from a fold the residual is only ~δ², so 1e-10 admitted
+/// points ~1e-6 from any solution (e.g. a stalled iterate at 1.5e-13).
+pub const ACCEPT_RESIDUAL: f64 = 1e-14;
 
 /// Two solutions closer than this (relative to the scale, in
 /// `|dp| + r·|dtheta|`) are one.
@@ -130,7 +144,10 @@ impl Problem<'_> {
         let scale = self.design.scale();
         let mut x = x0;
         let mut best: Option<(Vector3<f64>, f64)> = None;
-        for _ in 0..60 {
+        let mut settled = 0;
+        // Near a fold Newton first converges linearly (halving the distance
+        // per step), so allow more than the quadratic phase needs.
+        for _ in 0..100 {
             let g = self.residual(x);
             let res = self.leg_error(x);
             if !res.is_finite() {
@@ -139,8 +156,16 @@ impl Problem<'_> {
             if best.is_none_or(|(_, b)| res < b) {
                 best = Some((x, res));
             }
+            // The residual test alone stops too early near a parallel
+            // singularity: a point with residual 1e-15·scale may still be
+            // ~1e-15·scale/kappa from the root (5e-8 at kappa = 1e-7, more
+            // than SAME_SOLUTION), leaving unmerged copies of one root. Take
+            // two more steps once it is met; `best` keeps the smallest.
             if res <= 1e-15 * scale {
-                break;
+                settled += 1;
+                if settled > 2 {
+                    break;
+                }
             }
             let Some(step) = self.jacobian(x).lu().solve(&(-g)) else {
                 break;
@@ -159,6 +184,42 @@ impl Problem<'_> {
             }
         }
         best
+    }
+
+    /// `H_i[v, v]`: second derivative of [`Self::residual`] along `v`.
+    fn hessian_vv(&self, x: Vector3<f64>, v: Vector3<f64>) -> Vector3<f64> {
+        let q = self.q(x[2]);
+        let p = V2::new(x[0], x[1]);
+        let r = self.design.r();
+        let (s, c) = x[2].sin_cos();
+        let u = platform_dirs(self.design, c, s);
+        let vp = V2::new(v[0], v[1]);
+        Vector3::from_fn(|i, _| {
+            let li = p + q[i];
+            let db = V2::new(-u[i].y, u[i].x) * r;
+            vp.norm_squared() + 2.0 * v[2] * vp.dot(&db) + v[2] * v[2] * (r * r - r * li.dot(&u[i]))
+        })
+    }
+
+    /// Near a fold (A nearly singular at the root `x`) the other root of
+    /// the pair lies along the null direction v of A: the quadratic model
+    /// `s·sigma_min·u + s²/2·H[v, v] = 0` projected on the left null vector
+    /// u gives `s = -2·sigma_min / (uᵀ·H[v, v])`. None away from a fold.
+    fn partner_start(&self, x: Vector3<f64>) -> Option<Vector3<f64>> {
+        let svd = self.jacobian(x).svd(true, true);
+        let (uu, vt) = (svd.u?, svd.v_t?);
+        let k = svd.singular_values.imin();
+        let smin = svd.singular_values[k];
+        if smin >= 1e-2 * svd.singular_values.max() {
+            return None;
+        }
+        let v: Vector3<f64> = vt.row(k).transpose();
+        let u: Vector3<f64> = uu.column(k).into();
+        let curv = u.dot(&self.hessian_vv(x, v));
+        if curv == 0.0 || !curv.is_finite() {
+            return None;
+        }
+        Some(x + v * (-2.0 * smin / curv))
     }
 
     /// Max over legs of `||b_i - a_i| - l|` (m).
@@ -231,6 +292,28 @@ impl Design {
     /// Every assembly mode for joint coordinates `rho` (m), sorted by theta.
     pub fn direct(&self, rho: [f64; 3]) -> Result<Vec<Assembly>, DkError> {
         let a = self.slider_points(rho)?;
+        // Architecture singularity: the slider triangle congruent to the
+        // platform triangle, a_i = t + r·R(phi)·n_i. Every pose with
+        // theta = phi and |p - t| = l closes the legs. F does not vanish
+        // identically there (only at theta = phi, to high order, where
+        // M(phi) = 0), so the test on F below never sees it.
+        {
+            let abar = (a[0] + a[1] + a[2]) / 3.0;
+            let (mut sn, mut cs) = (0.0, 0.0);
+            for (i, rail) in self.rails().iter().enumerate() {
+                let w = a[i] - abar;
+                sn += rail.n.x * w.y - rail.n.y * w.x;
+                cs += rail.n.dot(&w);
+            }
+            let phi = sn.atan2(cs);
+            let u = platform_dirs(self, phi.cos(), phi.sin());
+            let dev = (0..3)
+                .map(|i| (a[i] - abar - u[i] * self.r()).norm())
+                .fold(0.0, f64::max);
+            if dev <= 1e-12 * self.scale() {
+                return Err(DkError::Degenerate);
+            }
+        }
         let prob = Problem { design: self, a };
         let scale = self.scale();
 
@@ -283,18 +366,37 @@ impl Design {
                 if res > ACCEPT_RESIDUAL * scale {
                     continue;
                 }
-                let pose = Pose::new(x[0], x[1], wrap_angle(x[2]));
-                if let Some(k) = sols.iter().position(|s| same(self, &s.pose, &pose)) {
-                    if res < sols[k].residual {
-                        sols[k] = self.assembly(&a, pose, res);
-                    }
-                } else {
-                    sols.push(self.assembly(&a, pose, res));
-                }
+                self.merge(&mut sols, &a, x, res);
             }
+        }
+        // A root next to a fold: Newton from the Aberth estimates (which
+        // may sit between the two close roots, or be a complex pair with
+        // the same argument) can land on one root of the pair only. Look
+        // for the partner along A's null direction.
+        let found: Vec<Pose> = sols.iter().map(|s| s.pose).collect();
+        for pose in found {
+            let Some(x0) = prob.partner_start(Vector3::new(pose.x, pose.y, pose.theta)) else {
+                continue;
+            };
+            let Some((x, res)) = prob.polish(x0) else { continue };
+            if res > ACCEPT_RESIDUAL * scale {
+                continue;
+            }
+            self.merge(&mut sols, &a, x, res);
         }
         sols.sort_by(|s, t| s.pose.theta.total_cmp(&t.pose.theta));
         Ok(sols)
+    }
+
+    /// Adds the solution `x` with residual `res` to `sols`, or keeps the
+    /// better of it and the copy already there.
+    fn merge(&self, sols: &mut Vec<Assembly>, a: &[V2; 3], x: Vector3<f64>, res: f64) {
+        let pose = Pose::new(x[0], x[1], wrap_angle(x[2]));
+        match sols.iter().position(|s| same(self, &s.pose, &pose)) {
+            Some(k) if res < sols[k].residual => sols[k] = self.assembly(a, pose, res),
+            Some(_) => {}
+            None => sols.push(self.assembly(a, pose, res)),
+        }
     }
 
     fn assembly(&self, a: &[V2; 3], pose: Pose, residual: f64) -> Assembly {

@@ -7,7 +7,9 @@
 //! maps the normalised twist `(xdot, ydot, L·thetadot)` to `rhodot`;
 //! physical `K = B⁻¹·A` and `J = K⁻¹`.
 
-use crate::conditioning::{inverse_power_of_two, kappa_diag, kappa_pair_unit, kappa_rows};
+use crate::conditioning::{inverse_power_of_two, kappa_diag, kappa_rows, kappa_unit};
+
+type Rows2 = ([[f64; 3]; 3], Option<[[f64; 3]; 3]>);
 use crate::geometry::cross;
 use crate::ik::Posture;
 use nalgebra::{Matrix3, Vector3};
@@ -150,21 +152,45 @@ impl Jacobians {
     /// separately; the same numbers).
     #[inline]
     pub fn kappas(&self) -> [f64; 3] {
-        // Every entry of Abar (and of m_min·Kbar) is at most l in size
-        // (|l_i| = l, |k_i|/L <= r·l/L); scaling by a power of two near 1/l is
-        // exact and brings them to order one for the unscaled kernel.
+        match self.unit_rows() {
+            Some((ab, Some(kb))) => {
+                let [ka, kk] = kappa_unit::<2, 4>([&ab, &kb]);
+                [ka, self.kappa_b(), kk]
+            }
+            Some((ab, None)) => [kappa_unit::<1, 2>([&ab])[0], self.kappa_b(), 0.0],
+            None => [f64::NAN, self.kappa_b(), f64::NAN],
+        }
+    }
+
+    /// [`Jacobians::kappas`] of two postures at once: twice the work in
+    /// lock-step, for the map loops (same numbers as two calls).
+    #[inline]
+    pub fn kappas_pair(j1: &Jacobians, j2: &Jacobians) -> [[f64; 3]; 2] {
+        match (j1.unit_rows(), j2.unit_rows()) {
+            (Some((a1, Some(k1))), Some((a2, Some(k2)))) => {
+                let [ka1, kk1, ka2, kk2] = kappa_unit::<4, 8>([&a1, &k1, &a2, &k2]);
+                [[ka1, j1.kappa_b(), kk1], [ka2, j2.kappa_b(), kk2]]
+            }
+            _ => [j1.kappas(), j2.kappas()],
+        }
+    }
+
+    /// Abar and m_min·Kbar scaled exactly to order one; None if not finite.
+    ///
+    /// Every entry of Abar (and of m_min·Kbar) is at most l in size
+    /// (|l_i| = l, |k_i|/L <= r·l/L); a power of two near 1/l is an exact
+    /// scaling that suits the unscaled kernel.
+    #[inline]
+    fn unit_rows(&self) -> Option<Rows2> {
         // max(|l_x|, |l_y|) of leg 1 is within a factor sqrt(2) of l.
         let l = self.a_rows[0][0].abs().max(self.a_rows[0][1].abs());
         let s = inverse_power_of_two(l);
         let ab = self.abar_rows().map(|r| r.map(|v| v * s));
-        if !ab.iter().flatten().all(|v| v.is_finite()) || l == 0.0 {
-            return [f64::NAN, self.kappa_b(), f64::NAN];
+        if l == 0.0 || !ab.iter().flatten().all(|v| v.is_finite()) {
+            return None;
         }
-        let [ka, kk] = match &self.kbar_scaled_rows_of(&ab) {
-            Some(kb) => kappa_pair_unit(&ab, kb),
-            None => [kappa_pair_unit(&ab, &ab)[0], 0.0],
-        };
-        [ka, self.kappa_b(), kk]
+        let kb = self.kbar_scaled_rows_of(&ab);
+        Some((ab, kb))
     }
 
     /// det A = 0 (to [`SINGULAR_KAPPA`] in kappa(Abar)).

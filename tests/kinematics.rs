@@ -285,3 +285,27 @@ fn isotropy_search_recovers_the_paper_pose() {
     assert!(best.pose.p().norm() < 1e-6);
     assert!(best.serial_margin < 0.99);
 }
+
+/// The paired kernel used by the map loops gives the same bits as two
+/// single evaluations.
+#[test]
+fn paired_kappas_equal_single_kappas_bitwise() {
+    let mut rng = Rng(11);
+    let design = &designs()[1];
+    let mut n = 0;
+    while n < 2000 {
+        let mode = WorkingMode::ALL[(rng.next() * 8.0) as usize];
+        let a = pose_in(design, [rng.next(), rng.next(), rng.next()]);
+        let b = pose_in(design, [rng.next(), rng.next(), rng.next()]);
+        let pair = design.kappas_pair([a, b], mode);
+        assert_eq!(
+            pair[0].map(|k| k.map(f64::to_bits)),
+            design.kappas(a, mode).map(|k| k.map(f64::to_bits))
+        );
+        assert_eq!(
+            pair[1].map(|k| k.map(f64::to_bits)),
+            design.kappas(b, mode).map(|k| k.map(f64::to_bits))
+        );
+        n += 1;
+    }
+}
