@@ -13,12 +13,14 @@
 //! since the singular values of `adj M` are `sigma_1·sigma_2`,
 //! `sigma_1·sigma_3`, `sigma_2·sigma_3`. Only *largest* singular values are
 //! needed, and those are well conditioned. `adj M` is formed from 2×2
-//! minors computed with Kahan's FMA algorithm, each as an unevaluated sum of
-//! two doubles, and `det M` is summed from them in compensated arithmetic, so
-//! `det M` keeps its relative accuracy however close to zero it is. The
-//! result has a relative error of a few ulps of the exact kappa of the f64
-//! matrix given (tests compare with a double-double reference down to
-//! kappa = 1e-8).
+//! minors computed with Kahan's FMA algorithm (each good to an ulp), and
+//! `det M` in compensated arithmetic, redone in double-double when its three
+//! row terms cancel (they are ~sigma_1²·sigma_2 and sum to
+//! sigma_1·sigma_2·sigma_3, so cofactors good to an ulp would still leave
+//! det, and kappa, with a relative error ~u/kappa). The result is
+//! within ~10 ulps of the exact kappa of the f64 matrix given, measured
+//! against a double-double reference SVD down to kappa = 1e-8
+//! (`tests/kappa_accuracy.rs`).
 //!
 //! The largest eigenvalue of a symmetric 3×3 Gram matrix comes from the
 //! trigonometric (Smith) formula, with `cos(acos(r)/3)` from a polynomial
@@ -52,6 +54,53 @@ fn diff_prod(a: f64, d: f64, b: f64, c: f64) -> (f64, f64) {
     let lo = (-b).mul_add(c, w);
     let hi = a.mul_add(d, -w);
     (hi, lo)
+}
+
+/// `a + b` as an exact sum `s + e`, given `|a| >= |b|` (Dekker).
+#[inline(always)]
+fn fast_two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    (s, b - (s - a))
+}
+
+/// Sum of two double-doubles, relative error <= 3u² of the result
+/// (Bailey's accurate addition; Joldes, Muller, Popescu 2017, Alg. 6).
+#[inline(always)]
+fn dd_add((ah, al): (f64, f64), (bh, bl): (f64, f64)) -> (f64, f64) {
+    let (s, e) = two_sum(ah, bh);
+    let (t, f) = two_sum(al, bl);
+    let (s, e) = fast_two_sum(s, e + t);
+    fast_two_sum(s, e + f)
+}
+
+/// Double-double times double, relative error <= 2u².
+#[inline(always)]
+fn dd_mul_f64((ah, al): (f64, f64), b: f64) -> (f64, f64) {
+    let (p, e) = two_prod(ah, b);
+    fast_two_sum(p, al.mul_add(b, e))
+}
+
+/// `a·d - b·c` as a double-double with relative error <= 3u² of the
+/// result, however much the two products cancel.
+#[inline(always)]
+fn diff_prod_dd(a: f64, d: f64, b: f64, c: f64) -> (f64, f64) {
+    let (p, pe) = two_prod(a, d);
+    let (q, qe) = two_prod(b, c);
+    dd_add((p, pe), (-q, -qe))
+}
+
+/// |det M| in double-double: row-0 cofactors exact to 3u², then the row sum.
+#[cold]
+#[inline(never)]
+fn det_dd(a: [[f64; 3]; 3]) -> f64 {
+    let k0 = diff_prod_dd(a[1][1], a[2][2], a[1][2], a[2][1]);
+    let k1 = diff_prod_dd(a[1][2], a[2][0], a[1][0], a[2][2]);
+    let k2 = diff_prod_dd(a[1][0], a[2][1], a[1][1], a[2][0]);
+    let d = dd_add(
+        dd_add(dd_mul_f64(k0, a[0][0]), dd_mul_f64(k1, a[0][1])),
+        dd_mul_f64(k2, a[0][2]),
+    );
+    (d.0 + d.1).abs()
 }
 
 /// Kappa (`sigma_min / sigma_max`, in [0, 1]) of a 3×3 matrix.
@@ -155,8 +204,14 @@ pub(crate) fn kappa_unit<const N: usize, const L: usize>(ms: [&[[f64; 3]; 3]; N]
         [add(cof(2, 0, 1, 2)), add(cof(2, 0, 2, 0)), add(cof(2, 0, 0, 1))],
         [add(cof(0, 1, 1, 2)), add(cof(0, 1, 2, 0)), add(cof(0, 1, 0, 1))],
     ];
-    // det M = sum_j a_0j (C_0j + l_0j), compensated.
+    // det M = sum_j a_0j C_0j. The three terms are ~sigma_1²·sigma_2 and
+    // cancel down to sigma_1·sigma_2·sigma_3, so with cofactors good to u
+    // (relative) det carries an error of up to ~2u·S/|det|, S = sum |a_0j C_0j|
+    // (~1/kappa). The fast compensated sum is kept while S/|det| <= 16
+    // (error <= ~32u); beyond, the row-0 cofactors and the sum are redone in
+    // double-double (error ~3u²·S/|det|, a few ulps down to kappa ~ 1e-8).
     let mut det = [0.0; N];
+    let mut cancels = [false; N];
     for l in 0..N {
         let (p0, e0) = two_prod(a[0][0][l], c00[l]);
         let (p1, e1) = two_prod(a[0][1][l], c01[l]);
@@ -165,6 +220,12 @@ pub(crate) fn kappa_unit<const N: usize, const L: usize>(ms: [&[[f64; 3]; 3]; N]
         let (s012, t012) = two_sum(s01, p2);
         let tail = e0 + e1 + e2 + t01 + t012 + a[0][0][l] * l00[l] + a[0][1][l] * l01[l] + a[0][2][l] * l02[l];
         det[l] = (s012 + tail).abs();
+        cancels[l] = p0.abs() + p1.abs() + p2.abs() > 16.0 * det[l];
+    }
+    for l in 0..N {
+        if cancels[l] {
+            det[l] = det_dd([0, 1, 2].map(|i| [0, 1, 2].map(|j| a[i][j][l])));
+        }
     }
     // Gram matrices of columns, [g00, g11, g22, g01, g02, g12]: lanes 0..N
     // for M, N..2N for C.
@@ -277,41 +338,52 @@ fn cos_third_acos(r: f64) -> f64 {
 }
 
 /// Largest eigenvalue of a symmetric 3×3 matrix by cyclic Jacobi rotations
-/// (accurate to a few ulps of the largest eigenvalue whatever the spacing).
+/// (Rutishauser's update; ~10 ulps of the largest eigenvalue whatever the
+/// spacing, measured by `tests/kappa_accuracy.rs`).
 #[cold]
 #[inline(never)]
 fn jacobi_lambda_max(g: [f64; 6]) -> f64 {
     let [g00, g11, g22, g01, g02, g12] = g;
-    let mut a = [[g00, g01, g02], [g01, g11, g12], [g02, g12, g22]];
+    // Diagonal d and the off-diagonal o[k] = a_pq for the pair (p, q) not
+    // containing k: o[2] = a01, o[1] = a02, o[0] = a12. Rutishauser's
+    // update: d_p -= t·a_pq, d_q += t·a_pq, and the other two entries turned
+    // by tau = s/(1 + c), so each step moves d by rounding errors of t·a_pq,
+    // not of |A|.
+    let mut d = [g00, g11, g22];
+    let mut o = [g12, g02, g01];
     for _sweep in 0..32 {
-        let off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
-        let diag = a[0][0] * a[0][0] + a[1][1] * a[1][1] + a[2][2] * a[2][2];
-        if off <= 1e-36 * diag {
+        if o[0] == 0.0 && o[1] == 0.0 && o[2] == 0.0 {
             break;
         }
-        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
-            let apq = a[p][q];
+        for (p, q, r) in [(0usize, 1usize, 2usize), (0, 2, 1), (1, 2, 0)] {
+            let apq = o[r];
             if apq == 0.0 {
                 continue;
             }
-            let theta = (a[q][q] - a[p][p]) / (2.0 * apq);
-            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-            let t = if theta == 0.0 { 1.0 } else { t };
+            // Off-diagonal below an ulp of both diagonal entries: drop it.
+            if apq.abs() * 2f64.powi(60) < d[p].abs().min(d[q].abs()) {
+                o[r] = 0.0;
+                continue;
+            }
+            let theta = (d[q] - d[p]) / (2.0 * apq);
+            let t = if theta == 0.0 {
+                1.0
+            } else {
+                theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt())
+            };
             let c = 1.0 / (t * t + 1.0).sqrt();
             let s = t * c;
-            for row in a.iter_mut() {
-                let (x, y) = (row[p], row[q]);
-                row[p] = c * x - s * y;
-                row[q] = s * x + c * y;
-            }
-            let (rp, rq) = (a[p], a[q]);
-            for k in 0..3 {
-                a[p][k] = c * rp[k] - s * rq[k];
-                a[q][k] = s * rp[k] + c * rq[k];
-            }
+            let tau = s / (1.0 + c);
+            d[p] -= t * apq;
+            d[q] += t * apq;
+            o[r] = 0.0;
+            // a_rp is o[q], a_rq is o[p].
+            let (x, y) = (o[q], o[p]);
+            o[q] = x - s * (y + tau * x);
+            o[p] = y + s * (x - tau * y);
         }
     }
-    a[0][0].max(a[1][1]).max(a[2][2])
+    d[0].max(d[1]).max(d[2])
 }
 
 /// Kappa of a diagonal matrix: `min |d_i| / max |d_i|`.

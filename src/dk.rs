@@ -417,6 +417,7 @@ impl Design {
             u,
             h,
             m,
+            l: [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
         };
         let jac = Jacobians::new(&posture, self.char_len());
         Assembly {

@@ -5,8 +5,9 @@
 use crate::design::Design;
 use crate::error::Unreachable;
 use crate::geometry::Pose;
-use crate::ik::Posture;
+use crate::ik::{Posture, platform_dirs};
 use crate::jacobian::Jacobians;
+use crate::jacobian::a_row;
 use crate::mode::WorkingMode;
 use crate::statics::{Statics, actuator_forces};
 use nalgebra::{Matrix3, Vector3};
@@ -152,26 +153,44 @@ impl Design {
     }
 
     /// The three kappas `[kappa(Abar), kappa(B), kappa(Kbar)]` of `pose` in
-    /// `mode`, None when unreachable: the lean path used by maps and benches.
+    /// `mode`, None when unreachable: the lean path used by maps and benches
+    /// (the same arithmetic as [`Design::inverse`] and [`Jacobians::new`],
+    /// so the same bits, without building a [`Posture`]).
     #[inline]
     pub fn kappas(&self, pose: Pose, mode: WorkingMode) -> Option<[f64; 3]> {
-        let q = self.inverse(pose, mode).ok()?;
-        Some(Jacobians::new(&q, self.char_len()).kappas())
+        Some(self.jacobians_at(pose, mode)?.kappas())
     }
 
     /// [`Design::kappas`] of two poses at once (same numbers as two calls,
     /// about 1.5 times the throughput).
     #[inline]
     pub fn kappas_pair(&self, poses: [Pose; 2], mode: WorkingMode) -> [Option<[f64; 3]>; 2] {
-        match (self.inverse(poses[0], mode), self.inverse(poses[1], mode)) {
-            (Ok(q1), Ok(q2)) => {
-                let [k1, k2] = Jacobians::kappas_pair(
-                    &Jacobians::new(&q1, self.char_len()),
-                    &Jacobians::new(&q2, self.char_len()),
-                );
+        match (self.jacobians_at(poses[0], mode), self.jacobians_at(poses[1], mode)) {
+            (Some(j1), Some(j2)) => {
+                let [k1, k2] = Jacobians::kappas_pair(&j1, &j2);
                 [Some(k1), Some(k2)]
             }
-            (r1, r2) => [r1, r2].map(|r| r.ok().map(|q| Jacobians::new(&q, self.char_len()).kappas())),
+            (j1, j2) => [j1.map(|j| j.kappas()), j2.map(|j| j.kappas())],
         }
+    }
+
+    /// A and B at `pose` in `mode`, None when unreachable.
+    #[inline(always)]
+    pub fn jacobians_at(&self, pose: Pose, mode: WorkingMode) -> Option<Jacobians> {
+        if !(pose.x.is_finite() && pose.y.is_finite() && pose.theta.is_finite()) {
+            return None;
+        }
+        let (sin_t, cos_t) = pose.theta.sin_cos();
+        let p = pose.p();
+        let u = platform_dirs(self, cos_t, sin_t);
+        let sigma = mode.signs();
+        let g0 = self.solve_leg(0, p, u[0], sigma[0]).ok()?;
+        let g1 = self.solve_leg(1, p, u[1], sigma[1]).ok()?;
+        let g2 = self.solve_leg(2, p, u[2], sigma[2]).ok()?;
+        Some(Jacobians {
+            a_rows: [a_row(g0.l, p, g0.b), a_row(g1.l, p, g1.b), a_row(g2.l, p, g2.b)],
+            m: [g0.m, g1.m, g2.m],
+            char_len: self.char_len(),
+        })
     }
 }

@@ -28,27 +28,80 @@ pub struct Posture {
     pub h: [f64; 3],
     /// `m_i = l_i·e_i` (m): the diagonal of B.
     pub m: [f64; 3],
+    /// Leg vectors `l_i = b_i - a_i` (m).
+    pub l: [V2; 3],
 }
 
 impl Posture {
     /// Leg vector `l_i = b_i - a_i` (m) of leg `i` (0-based).
     #[inline]
     pub fn leg(&self, i: usize) -> V2 {
-        self.b[i] - self.a[i]
+        self.l[i]
     }
 }
 
 /// Platform unit vectors `u_i = R(theta)·n_i`, from `cos theta`, `sin theta`.
 #[inline]
 pub(crate) fn platform_dirs(design: &Design, cos_t: f64, sin_t: f64) -> [V2; 3] {
+    let rot = |n: V2| V2::new(cos_t * n.x - sin_t * n.y, sin_t * n.x + cos_t * n.y);
     let rails = design.rails();
-    std::array::from_fn(|i| {
-        let n = rails[i].n;
-        V2::new(cos_t * n.x - sin_t * n.y, sin_t * n.x + cos_t * n.y)
-    })
+    [rot(rails[0].n), rot(rails[1].n), rot(rails[2].n)]
+}
+
+/// One leg solved: B_i, h_i, s_i, m_i and the leg vector l_i (m).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Leg {
+    pub b: V2,
+    pub h: f64,
+    pub s: f64,
+    pub m: f64,
+    pub l: V2,
 }
 
 impl Design {
+    /// Solves leg `i` (0-based) for P = `p`, platform direction `u`, branch
+    /// `sigma`: the one place the inverse kinematics formula lives.
+    #[inline(always)]
+    pub(crate) fn solve_leg(&self, i: usize, p: V2, u: V2, sigma: f64) -> Result<Leg, Unreachable> {
+        let rail = &self.rails()[i];
+        let l = self.l();
+        let b = p + u * self.r();
+        let rel = b - rail.c;
+        let h = rail.n.dot(&rel);
+        let s = rail.e.dot(&rel);
+        if h.abs() > l {
+            return Err(Unreachable::TooFar {
+                leg: i + 1,
+                h_abs: h.abs(),
+                l,
+                excess: h.abs() - l,
+            });
+        }
+        // (l - |h|)(l + |h|) keeps relative accuracy of m near |h| = l.
+        let m = sigma * ((l - h.abs()) * (l + h.abs())).sqrt();
+        if let Some([lo, hi]) = self.stroke() {
+            let rho = s - m;
+            if !(lo..=hi).contains(&rho) {
+                let excess = if rho < lo { lo - rho } else { rho - hi };
+                return Err(Unreachable::Stroke {
+                    leg: i + 1,
+                    rho,
+                    min: lo,
+                    max: hi,
+                    excess,
+                });
+            }
+        }
+        // l_i = b_i - a_i = h_i·n_i + m_i·e_i, without the cancellation of b - a.
+        Ok(Leg {
+            b,
+            h,
+            s,
+            m,
+            l: rail.n * h + rail.e * m,
+        })
+    }
+
     /// Inverse kinematics of `pose` in working mode `mode`.
     ///
     /// Fails with the first leg that cannot reach (lowest index), saying by
@@ -62,53 +115,24 @@ impl Design {
         let p = pose.p();
         let u = platform_dirs(self, cos_t, sin_t);
         let sigma = mode.signs();
-        let l = self.l();
-        let r = self.r();
-        let mut out = Posture {
+        let legs = [
+            self.solve_leg(0, p, u[0], sigma[0])?,
+            self.solve_leg(1, p, u[1], sigma[1])?,
+            self.solve_leg(2, p, u[2], sigma[2])?,
+        ];
+        let rho = legs.map(|g| g.s - g.m);
+        let rails = self.rails();
+        Ok(Posture {
             pose,
             mode,
-            rho: [0.0; 3],
-            a: [V2::zeros(); 3],
-            b: [V2::zeros(); 3],
+            rho,
+            a: [rails[0].point(rho[0]), rails[1].point(rho[1]), rails[2].point(rho[2])],
+            b: legs.map(|g| g.b),
             u,
-            h: [0.0; 3],
-            m: [0.0; 3],
-        };
-        for (i, rail) in self.rails().iter().enumerate() {
-            let b = p + u[i] * r;
-            let rel = b - rail.c;
-            let h = rail.n.dot(&rel);
-            let s = rail.e.dot(&rel);
-            if h.abs() > l {
-                return Err(Unreachable::TooFar {
-                    leg: i + 1,
-                    h_abs: h.abs(),
-                    l,
-                    excess: h.abs() - l,
-                });
-            }
-            // (l - |h|)(l + |h|) keeps relative accuracy of m near |h| = l.
-            let m = sigma[i] * ((l - h.abs()) * (l + h.abs())).sqrt();
-            let rho = s - m;
-            if let Some([lo, hi]) = self.stroke()
-                && !(lo..=hi).contains(&rho)
-            {
-                let excess = if rho < lo { lo - rho } else { rho - hi };
-                return Err(Unreachable::Stroke {
-                    leg: i + 1,
-                    rho,
-                    min: lo,
-                    max: hi,
-                    excess,
-                });
-            }
-            out.b[i] = b;
-            out.h[i] = h;
-            out.m[i] = m;
-            out.rho[i] = rho;
-            out.a[i] = rail.point(rho);
-        }
-        Ok(out)
+            h: legs.map(|g| g.h),
+            m: legs.map(|g| g.m),
+            l: legs.map(|g| g.l),
+        })
     }
 }
 

@@ -35,14 +35,12 @@ impl Jacobians {
     #[inline]
     pub fn new(q: &Posture, char_len: f64) -> Jacobians {
         let p = q.pose.p();
-        let a_rows = std::array::from_fn(|i| {
-            let l = q.leg(i);
-            // k_i = l_iᵀ E (p - b_i) = -(l_i × (p - b_i)) in 2-D cross notation.
-            let k = -cross(l, p - q.b[i]);
-            [l.x, l.y, -k]
-        });
         Jacobians {
-            a_rows,
+            a_rows: [
+                a_row(q.l[0], p, q.b[0]),
+                a_row(q.l[1], p, q.b[1]),
+                a_row(q.l[2], p, q.b[2]),
+            ],
             m: q.m,
             char_len,
         }
@@ -126,7 +124,7 @@ impl Jacobians {
         self.kbar_scaled_rows().map_or(0.0, |rows| kappa_rows(&rows))
     }
 
-    /// Rows of `m_min·Kbar`; None at a serial singularity.
+    /// Rows of Kbar scaled by a power of two; None at a serial singularity.
     fn kbar_scaled_rows(&self) -> Option<[[f64; 3]; 3]> {
         self.kbar_scaled_rows_of(&self.abar_rows())
     }
@@ -134,17 +132,23 @@ impl Jacobians {
     #[inline]
     fn kbar_scaled_rows_of(&self, ab: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
         let a = self.m.map(f64::abs);
-        let m_min = if a[0] <= a[1] && a[0] <= a[2] {
-            self.m[0]
-        } else if a[1] <= a[2] {
-            self.m[1]
-        } else {
-            self.m[2]
-        };
+        let m_min = a[0].min(a[1]).min(a[2]);
         if m_min == 0.0 {
             return None;
         }
-        Some(std::array::from_fn(|i| ab[i].map(|v| v * (m_min / self.m[i]))))
+        // Kbar = B⁻¹·Abar row by row, times an exact power of two near m_min
+        // (entries then at most ~2): `(ab·2^e)/m_i` is exactly `2^e·fl(ab/m_i)`,
+        // so this is the f64 matrix `kbar()` returns, scaled, with no
+        // overflow as m_min -> 0.
+        let s = 1.0 / inverse_power_of_two(m_min);
+        let row = |i: usize| {
+            [
+                ab[i][0] * s / self.m[i],
+                ab[i][1] * s / self.m[i],
+                ab[i][2] * s / self.m[i],
+            ]
+        };
+        Some([row(0), row(1), row(2)])
     }
 
     /// The three kappas `[kappa(Abar), kappa(B), kappa(Kbar)]`, with
@@ -180,12 +184,19 @@ impl Jacobians {
     /// Every entry of Abar (and of m_min·Kbar) is at most l in size
     /// (|l_i| = l, |k_i|/L <= r·l/L); a power of two near 1/l is an exact
     /// scaling that suits the unscaled kernel.
-    #[inline]
+    #[inline(always)]
     fn unit_rows(&self) -> Option<Rows2> {
+        let a = &self.a_rows;
         // max(|l_x|, |l_y|) of leg 1 is within a factor sqrt(2) of l.
-        let l = self.a_rows[0][0].abs().max(self.a_rows[0][1].abs());
+        let l = a[0][0].abs().max(a[0][1].abs());
         let s = inverse_power_of_two(l);
-        let ab = self.abar_rows().map(|r| r.map(|v| v * s));
+        // (a·s)/L = fl(a/L)·s exactly: the same Abar as `abar_rows`, scaled.
+        let cl = self.char_len;
+        let ab = [
+            [a[0][0] * s, a[0][1] * s, a[0][2] * s / cl],
+            [a[1][0] * s, a[1][1] * s, a[1][2] * s / cl],
+            [a[2][0] * s, a[2][1] * s, a[2][2] * s / cl],
+        ];
         if l == 0.0 || !ab.iter().flatten().all(|v| v.is_finite()) {
             return None;
         }
@@ -202,6 +213,13 @@ impl Jacobians {
     pub fn serial_singular(&self) -> bool {
         self.kappa_b() <= SINGULAR_KAPPA
     }
+}
+
+/// Row i of A: `[l_iᵀ, -k_i]`, with `k_i = l_iᵀ E (p - b_i) = -(l_i × (p - b_i))`
+/// in 2-D cross notation.
+#[inline(always)]
+pub(crate) fn a_row(l: crate::geometry::V2, p: crate::geometry::V2, b: crate::geometry::V2) -> [f64; 3] {
+    [l.x, l.y, cross(l, p - b)]
 }
 
 fn rows_to_matrix(r: &[[f64; 3]; 3]) -> Matrix3<f64> {
