@@ -3,7 +3,7 @@
 //! Target (issue 2): >= 10 million evaluations per second on one core.
 //!
 //! History (Intel Xeon, Sapphire Rapids, 2 cores, KVM; `cargo bench --bench pose_eval`):
-//! - 2026-12-13: see README "Performance".
+//! - 2026-12-13: single 5.5 M poses/s (181 ns); paired 10.6 M poses/s (94 ns).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use isoloci::{Design, Pose, WorkingMode};
