@@ -7,6 +7,7 @@ pub mod dk;
 pub mod error;
 pub mod eval;
 pub mod geometry;
+pub mod grid;
 pub mod ik;
 pub mod isotropy;
 pub mod jacobian;
