@@ -177,6 +177,14 @@ impl Design {
     /// A and B at `pose` in `mode`, None when unreachable.
     #[inline(always)]
     pub fn jacobians_at(&self, pose: Pose, mode: WorkingMode) -> Option<Jacobians> {
+        self.jacobians_pinned(pose, mode, 0.0)
+    }
+
+    /// [`Design::jacobians_at`], accepting legs that overshoot `|h_i| = l` by
+    /// at most `pin` (m) as exactly at the limit (m_i = 0): for the ends of
+    /// the reachable orientation intervals.
+    #[inline(always)]
+    pub fn jacobians_pinned(&self, pose: Pose, mode: WorkingMode, pin: f64) -> Option<Jacobians> {
         if !(pose.x.is_finite() && pose.y.is_finite() && pose.theta.is_finite()) {
             return None;
         }
@@ -184,9 +192,9 @@ impl Design {
         let p = pose.p();
         let u = platform_dirs(self, cos_t, sin_t);
         let sigma = mode.signs();
-        let g0 = self.solve_leg(0, p, u[0], sigma[0]).ok()?;
-        let g1 = self.solve_leg(1, p, u[1], sigma[1]).ok()?;
-        let g2 = self.solve_leg(2, p, u[2], sigma[2]).ok()?;
+        let g0 = self.solve_leg(0, p, u[0], sigma[0], pin).ok()?;
+        let g1 = self.solve_leg(1, p, u[1], sigma[1], pin).ok()?;
+        let g2 = self.solve_leg(2, p, u[2], sigma[2], pin).ok()?;
         Some(Jacobians {
             a_rows: [a_row(g0.l, p, g0.b), a_row(g1.l, p, g1.b), a_row(g2.l, p, g2.b)],
             m: [g0.m, g1.m, g2.m],

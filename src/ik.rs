@@ -61,21 +61,29 @@ pub(crate) struct Leg {
 impl Design {
     /// Solves leg `i` (0-based) for P = `p`, platform direction `u`, branch
     /// `sigma`: the one place the inverse kinematics formula lives.
+    ///
+    /// `pin` (m, >= 0) accepts a leg that overshoots by at most that much and
+    /// pins it at `|h_i| = l` (m_i = 0): used at the ends of the reachable
+    /// orientation intervals, which are computed in closed form and may miss
+    /// the limit by a rounding error. 0 everywhere else.
     #[inline(always)]
-    pub(crate) fn solve_leg(&self, i: usize, p: V2, u: V2, sigma: f64) -> Result<Leg, Unreachable> {
+    pub(crate) fn solve_leg(&self, i: usize, p: V2, u: V2, sigma: f64, pin: f64) -> Result<Leg, Unreachable> {
         let rail = &self.rails()[i];
         let l = self.l();
         let b = p + u * self.r();
         let rel = b - rail.c;
-        let h = rail.n.dot(&rel);
+        let mut h = rail.n.dot(&rel);
         let s = rail.e.dot(&rel);
         if h.abs() > l {
-            return Err(Unreachable::TooFar {
-                leg: i + 1,
-                h_abs: h.abs(),
-                l,
-                excess: h.abs() - l,
-            });
+            if h.abs() - l > pin {
+                return Err(Unreachable::TooFar {
+                    leg: i + 1,
+                    h_abs: h.abs(),
+                    l,
+                    excess: h.abs() - l,
+                });
+            }
+            h = l.copysign(h);
         }
         // (l - |h|)(l + |h|) keeps relative accuracy of m near |h| = l.
         let m = sigma * ((l - h.abs()) * (l + h.abs())).sqrt();
@@ -116,9 +124,9 @@ impl Design {
         let u = platform_dirs(self, cos_t, sin_t);
         let sigma = mode.signs();
         let legs = [
-            self.solve_leg(0, p, u[0], sigma[0])?,
-            self.solve_leg(1, p, u[1], sigma[1])?,
-            self.solve_leg(2, p, u[2], sigma[2])?,
+            self.solve_leg(0, p, u[0], sigma[0], 0.0)?,
+            self.solve_leg(1, p, u[1], sigma[1], 0.0)?,
+            self.solve_leg(2, p, u[2], sigma[2], 0.0)?,
         ];
         let rho = legs.map(|g| g.s - g.m);
         let rails = self.rails();

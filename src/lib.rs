@@ -11,14 +11,17 @@ pub mod grid;
 pub mod ik;
 pub mod isotropy;
 pub mod jacobian;
+pub mod maps;
 pub mod mode;
 pub mod optimize;
 pub mod output;
+pub mod plot;
 pub mod run;
 pub mod scenario;
 pub mod statics;
 pub mod study;
 pub mod text;
+pub mod workspace;
 
 pub use design::{Design, DesignSpec, RReading};
 pub use error::{DesignError, Unreachable};

@@ -106,6 +106,76 @@ pub fn nelder_mead<const N: usize>(
     best
 }
 
+/// Maximum of `f` on `[a, b]` by Brent's method (golden section with
+/// parabolic steps), started at `x0` inside with `f(x0) = f0`, to an interval
+/// width of about `xtol`. Returns `(x, f(x))`, the best point evaluated
+/// (never worse than `x0`). Works on kinked (non-smooth) maxima too, at the
+/// golden-section rate.
+pub fn brent_max(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, x0: f64, f0: f64, xtol: f64) -> (f64, f64) {
+    const CGOLD: f64 = 0.381_966_011_250_105_1;
+    let (mut a, mut b) = (a.min(b), a.max(b));
+    // Minimise g = -f.
+    let (mut x, mut w, mut v) = (x0, x0, x0);
+    let (mut fx, mut fw, mut fv) = (-f0, -f0, -f0);
+    let (mut d, mut e) = (0.0f64, 0.0f64);
+    for _ in 0..200 {
+        let xm = 0.5 * (a + b);
+        let tol1 = xtol * 0.5 + 1e-15 * x.abs();
+        let tol2 = 2.0 * tol1;
+        if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
+            break;
+        }
+        let mut golden = true;
+        if e.abs() > tol1 {
+            let r = (x - w) * (fx - fv);
+            let mut q = (x - v) * (fx - fw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            }
+            q = q.abs();
+            let etemp = e;
+            e = d;
+            if p.abs() < (0.5 * q * etemp).abs() && p > q * (a - x) && p < q * (b - x) {
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = tol1.copysign(xm - x);
+                }
+                golden = false;
+            }
+        }
+        if golden {
+            e = if x >= xm { a - x } else { b - x };
+            d = CGOLD * e;
+        }
+        let u = if d.abs() >= tol1 { x + d } else { x + tol1.copysign(d) };
+        let fu = -f(u);
+        let fu = if fu.is_nan() { f64::INFINITY } else { fu };
+        if fu <= fx {
+            if u >= x {
+                a = x;
+            } else {
+                b = x;
+            }
+            (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv, w, fw) = (w, fw, u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
+        }
+    }
+    (x, -fx)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -121,6 +191,14 @@ mod tests {
             20_000,
         );
         assert!((m.x[0] - 1.0).abs() < 1e-6 && (m.x[1] - 1.0).abs() < 1e-6, "{m:?}");
+    }
+
+    #[test]
+    fn brent_finds_smooth_and_kinked_maxima() {
+        let (x, f) = brent_max(|t| -(t - 0.3).powi(2), -1.0, 1.0, 0.0, -0.09, 1e-12);
+        assert!((x - 0.3).abs() < 1e-7 && f > -1e-14, "{x} {f}");
+        let (x, f) = brent_max(|t| 1.0 - (t - 0.123_456).abs(), 0.0, 1.0, 0.5, 0.623_456, 1e-12);
+        assert!((x - 0.123_456).abs() < 1e-10 && (f - 1.0).abs() < 1e-10, "{x} {f}");
     }
 
     #[test]

@@ -1,0 +1,168 @@
+//! kappa* maps: the optimum over orientations is right, not approximately
+//! right. Each point's kappa* is compared with a brute-force scan of 100 000
+//! orientations that also evaluates the interval ends exactly (the leg
+//! pinned at |h_i| = l, where kappa(Abar) has its square-root cusp); the
+//! optimiser must never be below the scan and at most 1e-6 above it. Maps
+//! are bit-identical whatever the thread count; global indices converge.
+
+use isoloci::geometry::wrap_angle;
+use isoloci::grid::Grid;
+use isoloci::maps::{Search, kappa_star_at, kappa_star_maps};
+use isoloci::workspace::{Orientations, default_box, exact_area};
+use isoloci::{Design, Pose, RReading, WorkingMode};
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Brute force: 100 000 orientations over (-pi, pi] plus the exact interval
+/// ends, pinned; per matrix the best sample, then (since a scan misses a
+/// kinked maximum by ~slope·spacing/2, up to ~3e-5 here) that sample polished
+/// by plain golden-section search between its two neighbours. Returns
+/// `(raw scan max, polished max)` per matrix.
+fn brute(design: &Design, mode: WorkingMode, x: f64, y: f64) -> [(f64, f64); 3] {
+    let n = 100_000;
+    let pin = 1e-12 * design.scale();
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let eval = |t: f64| {
+        design
+            .jacobians_pinned(Pose::new(x, y, wrap_angle(t)), mode, pin)
+            .map(|j| j.kappas())
+    };
+    let mut best = [(f64::NEG_INFINITY, 0.0); 3];
+    let mut take = |t: f64| {
+        if let Some(k) = eval(t) {
+            for s in 0..3 {
+                if k[s] > best[s].0 {
+                    best[s] = (k[s], t);
+                }
+            }
+        }
+    };
+    for k in 0..n {
+        take(-std::f64::consts::PI + (k as f64 + 0.5) * two_pi / n as f64);
+    }
+    if let Some(o) = Orientations::at(design, x, y) {
+        for iv in o.intervals() {
+            take(iv.t0);
+            take(iv.t1);
+        }
+    }
+    let h = two_pi / n as f64;
+    std::array::from_fn(|s| {
+        let f = |t: f64| eval(t).map_or(f64::NEG_INFINITY, |k| k[s]);
+        let (mut a, mut b) = (best[s].1 - h, best[s].1 + h);
+        let g = 0.618_033_988_749_894_8;
+        let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+        let (mut fc, mut fd) = (f(c), f(d));
+        for _ in 0..80 {
+            if fc > fd {
+                b = d;
+                (d, fd) = (c, fc);
+                c = b - g * (b - a);
+                fc = f(c);
+            } else {
+                a = c;
+                (c, fc) = (d, fd);
+                d = a + g * (b - a);
+                fd = f(d);
+            }
+        }
+        (best[s].0, best[s].0.max(fc).max(fd))
+    })
+}
+
+#[test]
+fn kappa_star_agrees_with_a_100k_brute_force_scan() {
+    let designs = [
+        Design::new(1.0, 2.0, 1.0).unwrap(),
+        Design::with_big_r(1.0, 2.0, 2.0, RReading::Inradius).unwrap(),
+        Design::new(1.0, 2.0, 0.5).unwrap(),
+        Design::new(1.0, 1.5, 1.6).unwrap(),
+    ];
+    let mut rng = Rng(3);
+    let search = Search::default();
+    let mut worst = [0.0f64; 3];
+    let mut worst_raw = [0.0f64; 3];
+    let mut tested = 0;
+    while tested < 160 {
+        let d = &designs[tested % designs.len()];
+        let mode = WorkingMode::ALL[(rng.next() * 8.0) as usize];
+        let [x0, x1, y0, y1] = default_box(d);
+        let (x, y) = (x0 + rng.next() * (x1 - x0), y0 + rng.next() * (y1 - y0));
+        let Some(r) = kappa_star_at(d, mode, x, y, &search) else {
+            continue;
+        };
+        let b = brute(d, mode, x, y);
+        for s in 0..3 {
+            let (raw, polished) = b[s];
+            let diff = r.best[s].0 - polished;
+            let what = |v: f64| {
+                format!("matrix {s} at ({x}, {y}) {mode}: optimiser {v}, scan {raw}, polished scan {polished}")
+            };
+            assert!(diff >= -1e-6, "below the brute force: {}", what(r.best[s].0));
+            assert!(diff <= 1e-6, "above the brute force: {}", what(r.best[s].0));
+            assert!(r.best[s].0 >= raw - 1e-12, "below the raw scan: {}", what(r.best[s].0));
+            worst[s] = worst[s].max(diff.abs());
+            worst_raw[s] = worst_raw[s].max(r.best[s].0 - raw);
+            // The reported theta gives the reported kappa.
+            let k = d
+                .jacobians_pinned(Pose::new(x, y, r.best[s].1), mode, 1e-12 * d.scale())
+                .map(|j| j.kappas()[s]);
+            assert!(
+                k.is_some_and(|k| (k - r.best[s].0).abs() < 1e-12),
+                "theta_opt does not reproduce kappa*"
+            );
+        }
+        tested += 1;
+    }
+    println!(
+        "kappa* vs polished 100k brute force: worst |difference| A {:.2e}, B {:.2e}, K {:.2e}",
+        worst[0], worst[1], worst[2]
+    );
+    println!(
+        "kappa* above the raw 100k scan by at most: A {:.2e}, B {:.2e}, K {:.2e}",
+        worst_raw[0], worst_raw[1], worst_raw[2]
+    );
+}
+
+#[test]
+fn maps_are_bit_identical_whatever_the_thread_count() {
+    let d = Design::new(1.0, 2.0, 1.0).unwrap();
+    let [x0, x1, y0, y1] = default_box(&d);
+    let grid = Grid::new(x0, x1, y0, y1, 24, 24);
+    let one = kappa_star_maps(&d, WorkingMode::ALL[1], grid, &Search::default(), Some(1), &|_| {}).unwrap();
+    let two = kappa_star_maps(&d, WorkingMode::ALL[1], grid, &Search::default(), Some(2), &|_| {}).unwrap();
+    for s in 0..3 {
+        let a: Vec<u64> = one.maps[s].kappa.iter().map(|v| v.to_bits()).collect();
+        let b: Vec<u64> = two.maps[s].kappa.iter().map(|v| v.to_bits()).collect();
+        assert_eq!(a, b);
+    }
+    assert_eq!(
+        one.mean_kappa_xyt().map(f64::to_bits),
+        two.mean_kappa_xyt().map(f64::to_bits)
+    );
+}
+
+#[test]
+fn grid_area_converges_to_the_exact_workspace_area() {
+    let d = Design::new(1.0, 2.0, 1.0).unwrap();
+    let exact = exact_area(&d);
+    let [x0, x1, y0, y1] = default_box(&d);
+    let mut errs = Vec::new();
+    for n in [25, 50] {
+        let grid = Grid::new(x0, x1, y0, y1, n, n);
+        let set = kappa_star_maps(&d, WorkingMode::ALL[0], grid, &Search::default(), None, &|_| {}).unwrap();
+        errs.push((set.grid_area() - exact).abs() / exact);
+    }
+    // A cell-centred count errs by ~perimeter·cell/2: halving the cell
+    // roughly halves the error.
+    assert!(errs[1] < 0.7 * errs[0] + 1e-3 && errs[1] < 0.02, "{errs:?}");
+}
