@@ -16,6 +16,7 @@ pub mod mode;
 pub mod optimize;
 pub mod output;
 pub mod plot;
+pub mod progress;
 pub mod run;
 pub mod scenario;
 pub mod statics;

@@ -4,7 +4,10 @@
 
 use anyhow::{Context, anyhow};
 use clap::{Parser, Subcommand};
+use isoloci::grid::Matrix;
+use isoloci::maps::{Search, global_indices};
 use isoloci::scenario::{Scenario, load_design};
+use isoloci::workspace::exact_area;
 use isoloci::{Load, Pose, WorkingMode, text};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -55,6 +58,31 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Global indices of one matrix and mode: workspace area S, the mean of
+    /// kappa* over S and the mean of kappa over (x, y, theta).
+    Indices {
+        /// TOML file with a [design] table.
+        #[arg(long)]
+        design: PathBuf,
+        /// Matrix: A (Abar), B or K (Kbar).
+        #[arg(long, value_parser = matrix)]
+        matrix: Matrix,
+        /// Working mode 1..8.
+        #[arg(long, value_parser = mode)]
+        mode: WorkingMode,
+        /// Cells per side of the grid.
+        #[arg(long, default_value_t = 101, value_parser = clap::value_parser!(u32).range(2..=4000))]
+        resolution: u32,
+        /// Also compute at twice the resolution and report the change.
+        #[arg(long)]
+        convergence: bool,
+        /// Worker threads (default: all cores; results are the same).
+        #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+        threads: Option<u16>,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Validate a scenario file and say what is wrong, where.
     Check {
         /// Scenario file.
@@ -70,6 +98,10 @@ enum Command {
         /// No progress output.
         #[arg(long, short)]
         quiet: bool,
+        /// Worker threads for maps and sweeps (default: all cores; results
+        /// are the same whatever the number).
+        #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+        threads: Option<u16>,
     },
 }
 
@@ -102,6 +134,15 @@ fn stiffness(s: &str) -> Result<[f64; 3], String> {
         Ok(k)
     } else {
         Err(format!("stiffnesses must be finite and > 0 N/m, got {s:?}"))
+    }
+}
+
+fn matrix(s: &str) -> Result<Matrix, String> {
+    match s {
+        "A" | "Abar" => Ok(Matrix::A),
+        "B" => Ok(Matrix::B),
+        "K" | "Kbar" => Ok(Matrix::K),
+        _ => Err(format!("expected a matrix A, B or K, got {s:?}")),
     }
 }
 
@@ -186,6 +227,59 @@ fn execute(cmd: Command) -> Result<(), Failure> {
                 print!("{}", text::assemblies(&d, rho, &sols));
             }
         }
+        Command::Indices {
+            design,
+            matrix,
+            mode,
+            resolution,
+            convergence,
+            threads,
+            json: as_json,
+        } => {
+            let d = load_design(&design).map_err(|e| Failure::Input(e.into()))?;
+            let search = Search::default();
+            let threads = threads.map(usize::from);
+            let n = resolution as usize;
+            let at = |n: usize| {
+                global_indices(&d, matrix, mode, n, &search, threads, &|_| {})
+                    .map_err(|e| Failure::Input(anyhow!(e).context(design.display().to_string())))
+            };
+            let first = at(n)?;
+            let second = if convergence { Some(at(2 * n)?) } else { None };
+            let s_exact = exact_area(&d);
+            if as_json {
+                json(&serde_json::json!({
+                    "matrix": matrix, "mode": mode, "S_exact": s_exact, "at": first, "at_double": second,
+                    "change_kappa_mean": second.map(|s| s.kappa_mean - first.kappa_mean),
+                    "change_kappa_mean_xyt": second.map(|s| s.kappa_mean_xyt - first.kappa_mean_xyt),
+                }))?;
+            } else {
+                println!("{} in {}, {}", matrix.paper_name(), mode, text::design_line(&d));
+                println!("S (exact)            {s_exact:>12.6} m²");
+                println!(
+                    "{:<20} {:>12} {:>14} {:>14}",
+                    "resolution", "S grid (m²)", "mean kappa*", "mean kappa xyt"
+                );
+                for i in std::iter::once(first).chain(second) {
+                    println!(
+                        "{:<20} {:>12.6} {:>14.6} {:>14.6}",
+                        format!("{0}×{0}", i.resolution),
+                        i.s_grid,
+                        i.kappa_mean,
+                        i.kappa_mean_xyt
+                    );
+                }
+                if let Some(s) = second {
+                    println!(
+                        "{:<20} {:>12.2e} {:>14.2e} {:>14.2e}",
+                        "change at 2n",
+                        s.s_grid - first.s_grid,
+                        s.kappa_mean - first.kappa_mean,
+                        s.kappa_mean_xyt - first.kappa_mean_xyt
+                    );
+                }
+            }
+        }
         Command::Check { file } => {
             let s = Scenario::load(&file).map_err(|e| Failure::Input(e.into()))?;
             println!("{}: ok", file.display());
@@ -197,10 +291,20 @@ fn execute(cmd: Command) -> Result<(), Failure> {
                 println!("(no [[study]] tables: `run` would only write the summary)");
             }
         }
-        Command::Run { file, out, quiet } => {
+        Command::Run {
+            file,
+            out,
+            quiet,
+            threads,
+        } => {
             let s = Scenario::load(&file).map_err(|e| Failure::Input(e.into()))?;
             let out = out.unwrap_or_else(|| isoloci::run::default_out_dir(&s));
-            let summary = isoloci::run::run(&s, &out, |i, n, name| {
+            let bar = isoloci::progress::Bar::new(!quiet);
+            let options = isoloci::run::RunOptions {
+                threads: threads.map(usize::from),
+                progress: &bar,
+            };
+            let summary = isoloci::run::run(&s, &out, &options, |i, n, name| {
                 if !quiet {
                     eprintln!("[{i}/{n}] {name}");
                 }

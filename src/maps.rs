@@ -109,6 +109,19 @@ fn kappa_one(design: &Design, mode: WorkingMode, x: f64, y: f64, t: f64, pin: f6
 /// kappa* of all three matrices at (x, y) (m) in `mode`; None outside the
 /// workspace. Infinite rails only (the design must have no stroke).
 pub fn kappa_star_at(design: &Design, mode: WorkingMode, x: f64, y: f64, search: &Search) -> Option<PointResult> {
+    kappa_star_at_for(design, mode, x, y, search, [true; 3])
+}
+
+/// [`kappa_star_at`] refining only the matrices flagged in `which`
+/// (`[Abar, B, Kbar]`); the others get NaN.
+pub fn kappa_star_at_for(
+    design: &Design,
+    mode: WorkingMode,
+    x: f64,
+    y: f64,
+    search: &Search,
+    which: [bool; 3],
+) -> Option<PointResult> {
     let o = Orientations::at(design, x, y)?;
     // Interval ends come from acos of a bound: pin a leg that overshoots
     // |h_i| = l by a rounding error (~eps·scale) at the limit.
@@ -125,6 +138,9 @@ pub fn kappa_star_at(design: &Design, mode: WorkingMode, x: f64, y: f64, search:
             // Trapezoid rule over the interval for the (x, y, theta) mean.
             let sum: f64 = vals.iter().map(|v| v[s]).sum::<f64>() - 0.5 * (vals[0][s] + vals[n][s]);
             integral[s] += sum * h;
+            if !which[s] {
+                continue;
+            }
             refine(
                 design,
                 mode,
@@ -139,7 +155,13 @@ pub fn kappa_star_at(design: &Design, mode: WorkingMode, x: f64, y: f64, search:
             );
         }
     }
-    let best = best.map(|(k, t)| (k, wrap_angle(t)));
+    let best = std::array::from_fn(|s| {
+        if which[s] {
+            (best[s].0, wrap_angle(best[s].1))
+        } else {
+            (f64::NAN, f64::NAN)
+        }
+    });
     Some(PointResult {
         best,
         integral,
@@ -246,7 +268,8 @@ fn refine(
 }
 
 /// All three kappa* maps of one working mode, and the per-cell integrals
-/// for the (x, y, theta) means. `threads` = None uses rayon's global pool.
+/// for the (x, y, theta) means. `threads` = None uses rayon's global pool;
+/// `progress` is told the number of cells after each grid row.
 pub fn kappa_star_maps(
     design: &Design,
     mode: WorkingMode,
@@ -254,6 +277,20 @@ pub fn kappa_star_maps(
     search: &Search,
     threads: Option<usize>,
     progress: &(dyn Fn(usize) + Sync),
+) -> Result<MapSet, DesignError> {
+    kappa_star_maps_for(design, mode, grid, search, threads, progress, [true; 3])
+}
+
+/// [`kappa_star_maps`] for the matrices flagged in `which` only (the others'
+/// maps are NaN; the (x, y, theta) integrals are computed for all three).
+pub fn kappa_star_maps_for(
+    design: &Design,
+    mode: WorkingMode,
+    grid: Grid,
+    search: &Search,
+    threads: Option<usize>,
+    progress: &(dyn Fn(usize) + Sync),
+    which: [bool; 3],
 ) -> Result<MapSet, DesignError> {
     if design.stroke().is_some() {
         return Err(DesignError {
@@ -266,7 +303,7 @@ pub fn kappa_star_maps(
         let out = (0..grid.nx)
             .map(|i| {
                 let (x, y) = grid.centre(i, j);
-                kappa_star_at(design, mode, x, y, search)
+                kappa_star_at_for(design, mode, x, y, search, which)
             })
             .collect();
         progress(grid.nx);
@@ -368,9 +405,51 @@ impl MapSet {
     }
 
     /// Workspace area estimated from the grid (m²): reachable cells × cell area.
+    /// (A cell counts if any computed map has a value there: maps not asked
+    /// for are NaN everywhere.)
     pub fn grid_area(&self) -> f64 {
-        self.maps[0].kappa.iter().filter(|k| k.is_finite()).count() as f64 * self.maps[0].grid.cell_area()
+        let reachable = (0..self.maps[0].kappa.len())
+            .filter(|&c| self.maps.iter().any(|m| m.kappa[c].is_finite()))
+            .count();
+        reachable as f64 * self.maps[0].grid.cell_area()
     }
+}
+
+/// The global indices of one matrix and mode at one resolution.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Indices {
+    /// Cells per side.
+    pub resolution: usize,
+    /// Workspace area from the grid (m²).
+    #[serde(rename = "S_grid")]
+    pub s_grid: f64,
+    /// Mean of kappa* over the workspace (the paper's kappa-bar).
+    pub kappa_mean: f64,
+    /// Mean of kappa over the reachable (x, y, theta) set.
+    pub kappa_mean_xyt: f64,
+}
+
+/// The global indices of `matrix` in `mode` on an `n`×`n` grid over the
+/// default box ([`crate::workspace::default_box`]).
+pub fn global_indices(
+    design: &Design,
+    matrix: Matrix,
+    mode: WorkingMode,
+    n: usize,
+    search: &Search,
+    threads: Option<usize>,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Indices, DesignError> {
+    let [x0, x1, y0, y1] = crate::workspace::default_box(design);
+    let grid = Grid::new(x0, x1, y0, y1, n, n);
+    let which = Matrix::ALL.map(|m| m == matrix);
+    let set = kappa_star_maps_for(design, mode, grid, search, threads, progress, which)?;
+    Ok(Indices {
+        resolution: n,
+        s_grid: set.grid_area(),
+        kappa_mean: set.mean_kappa_star()[matrix.slot()],
+        kappa_mean_xyt: set.mean_kappa_xyt()[matrix.slot()],
+    })
 }
 
 /// kappa of each matrix at a fixed orientation `theta` (rad) over the grid.

@@ -3,8 +3,9 @@
 //! only when every study has succeeded.
 
 use crate::output::{IoError, Staging, write_json};
+use crate::progress::Progress;
 use crate::scenario::Scenario;
-use crate::study::{StudyOutput, run_study};
+use crate::study::{Ctx, StudyError, StudyOutput, run_study};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -43,16 +44,57 @@ pub fn default_out_dir(scenario: &Scenario) -> PathBuf {
     Path::new("results").join(scenario.stem())
 }
 
-/// Runs every study of `scenario` into `out`; `progress` is told each
-/// study's name before it starts. On error nothing at `out` changes.
-pub fn run(scenario: &Scenario, out: &Path, mut progress: impl FnMut(usize, usize, &str)) -> Result<Summary, IoError> {
+/// How a run is carried out.
+pub struct RunOptions<'a> {
+    /// Worker threads for maps and sweeps (None: all cores). Results do not
+    /// depend on it.
+    pub threads: Option<usize>,
+    /// Progress within long studies.
+    pub progress: &'a dyn Progress,
+}
+
+/// A run that did not complete.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// Writing the results failed.
+    #[error(transparent)]
+    Io(#[from] IoError),
+    /// A study failed.
+    #[error("study {name:?}: {source}")]
+    Study {
+        /// Its name.
+        name: String,
+        /// Why.
+        #[source]
+        source: StudyError,
+    },
+}
+
+/// Runs every study of `scenario` into `out`; `on_study` is told each
+/// study's number and name before it starts. On error nothing at `out`
+/// changes.
+pub fn run(
+    scenario: &Scenario,
+    out: &Path,
+    options: &RunOptions,
+    mut on_study: impl FnMut(usize, usize, &str),
+) -> Result<Summary, RunError> {
     let staging = Staging::new(out)?;
     let mut studies = Vec::new();
     let n = scenario.spec.study.len();
     for (i, spec) in scenario.spec.study.iter().enumerate() {
-        progress(i + 1, n, spec.name());
+        on_study(i + 1, n, spec.name());
         let t0 = Instant::now();
-        let output = run_study(&scenario.design, spec, staging.dir())?;
+        let ctx = Ctx {
+            design: &scenario.design,
+            dir: staging.dir(),
+            threads: options.threads,
+            progress: options.progress,
+        };
+        let output = run_study(&ctx, spec).map_err(|source| RunError::Study {
+            name: spec.name().to_string(),
+            source,
+        })?;
         studies.push(StudyRecord {
             name: spec.name().to_string(),
             kind: spec.kind().to_string(),

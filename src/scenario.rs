@@ -6,8 +6,9 @@
 //! semantic error (an impossible design, a duplicate study name) names its
 //! key path, such as `design.r` or `study[2].name`.
 
-use crate::design::{Design, DesignSpec};
+use crate::design::{Design, DesignSpec, RReading};
 use crate::error::DesignError;
+use crate::grid::Matrix;
 use crate::mode::WorkingMode;
 use serde::Deserialize;
 use std::fmt;
@@ -31,6 +32,20 @@ pub enum StudySpec {
     DirectKinematics(DkSpec),
     /// The best-conditioned (isotropic) pose of each working mode.
     Isotropy(IsotropySpec),
+    /// kappa* map of one matrix in one mode.
+    KappaMap(KappaMapSpec),
+    /// kappa* maps of one matrix in several modes, side by side.
+    KappaMapPanels(PanelsSpec),
+    /// kappa map at a fixed orientation.
+    FixedOrientationMap(FixedMapSpec),
+    /// Singularity loci (det A = 0, m_i = 0) at a fixed orientation.
+    SingularityLoci(LociSpec),
+    /// Workspace area and mean conditioning, with a convergence check.
+    GlobalIndices(IndicesSpec),
+    /// S and the mean conditioning over a range of designs.
+    Sweep(SweepSpec),
+    /// The paper's claims, each evaluated under both readings of R.
+    PaperClaims(ClaimsSpec),
 }
 
 /// Actuator stiffness: one value for all three actuators, or one each (N/m).
@@ -98,13 +113,269 @@ pub struct IsotropySpec {
     pub modes: Vec<WorkingMode>,
 }
 
+fn default_resolution() -> usize {
+    101
+}
+
+fn default_panel_modes() -> Vec<WorkingMode> {
+    vec![WorkingMode::ALL[0], WorkingMode::ALL[1]]
+}
+
+/// `kind = "kappa_map"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KappaMapSpec {
+    /// Study name.
+    pub name: String,
+    /// Read the design's R this way for this study (default: as the design
+    /// says); r, l, L and the value of R are kept.
+    #[serde(default, rename = "R_is")]
+    pub r_is: Option<RReading>,
+    /// `"A"` (Abar), `"B"` or `"K"` (Kbar).
+    pub matrix: Matrix,
+    /// Working mode 1..8.
+    pub mode: WorkingMode,
+    /// Cells per side (default 101).
+    #[serde(default = "default_resolution")]
+    pub resolution: usize,
+    /// Box `[x0, x1, y0, y1]` (m); default: a square around the workspace.
+    #[serde(default, rename = "box")]
+    pub bounds: Option<[f64; 4]>,
+    /// Orientation scan samples per reachable interval (default 48).
+    #[serde(default)]
+    pub samples: Option<usize>,
+}
+
+/// `kind = "kappa_map_panels"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PanelsSpec {
+    /// Study name.
+    pub name: String,
+    /// Read the design's R this way for this study (default: as the design
+    /// says); r, l, L and the value of R are kept.
+    #[serde(default, rename = "R_is")]
+    pub r_is: Option<RReading>,
+    /// `"A"`, `"B"` or `"K"`.
+    pub matrix: Matrix,
+    /// Working modes, one panel each (default [1, 2], as the paper's Figs 6-8).
+    #[serde(default = "default_panel_modes")]
+    pub modes: Vec<WorkingMode>,
+    /// Cells per side (default 101).
+    #[serde(default = "default_resolution")]
+    pub resolution: usize,
+    /// Box `[x0, x1, y0, y1]` (m).
+    #[serde(default, rename = "box")]
+    pub bounds: Option<[f64; 4]>,
+    /// Orientation scan samples per reachable interval (default 48).
+    #[serde(default)]
+    pub samples: Option<usize>,
+}
+
+/// `kind = "fixed_orientation_map"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FixedMapSpec {
+    /// Study name.
+    pub name: String,
+    /// Read the design's R this way for this study (default: as the design
+    /// says); r, l, L and the value of R are kept.
+    #[serde(default, rename = "R_is")]
+    pub r_is: Option<RReading>,
+    /// `"A"`, `"B"` or `"K"`.
+    pub matrix: Matrix,
+    /// Working mode 1..8.
+    pub mode: WorkingMode,
+    /// Orientation (rad); or `theta_deg`.
+    #[serde(default)]
+    pub theta: Option<f64>,
+    /// Orientation (degrees); or `theta`.
+    #[serde(default)]
+    pub theta_deg: Option<f64>,
+    /// Cells per side (default 101).
+    #[serde(default = "default_resolution")]
+    pub resolution: usize,
+    /// Box `[x0, x1, y0, y1]` (m).
+    #[serde(default, rename = "box")]
+    pub bounds: Option<[f64; 4]>,
+}
+
+/// `kind = "singularity_loci"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LociSpec {
+    /// Study name.
+    pub name: String,
+    /// Read the design's R this way for this study (default: as the design
+    /// says); r, l, L and the value of R are kept.
+    #[serde(default, rename = "R_is")]
+    pub r_is: Option<RReading>,
+    /// Working mode (default 1): the det A = 0 curves depend on it.
+    #[serde(default = "default_mode")]
+    pub mode: WorkingMode,
+    /// Orientation (rad); or `theta_deg`.
+    #[serde(default)]
+    pub theta: Option<f64>,
+    /// Orientation (degrees); or `theta`.
+    #[serde(default)]
+    pub theta_deg: Option<f64>,
+    /// Cells per side for tracing det A = 0 (default 201).
+    #[serde(default = "default_loci_resolution")]
+    pub resolution: usize,
+    /// Box `[x0, x1, y0, y1]` (m).
+    #[serde(default, rename = "box")]
+    pub bounds: Option<[f64; 4]>,
+}
+
+fn default_mode() -> WorkingMode {
+    WorkingMode::ALL[0]
+}
+
+fn default_loci_resolution() -> usize {
+    201
+}
+
+/// `kind = "global_indices"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IndicesSpec {
+    /// Study name.
+    pub name: String,
+    /// Read the design's R this way for this study (default: as the design
+    /// says); r, l, L and the value of R are kept.
+    #[serde(default, rename = "R_is")]
+    pub r_is: Option<RReading>,
+    /// `"A"`, `"B"` or `"K"`.
+    pub matrix: Matrix,
+    /// Working mode 1..8.
+    pub mode: WorkingMode,
+    /// Cells per side (default 101).
+    #[serde(default = "default_resolution")]
+    pub resolution: usize,
+    /// Also compute at twice the resolution and report the change.
+    #[serde(default)]
+    pub convergence: bool,
+    /// Orientation scan samples per reachable interval (default 48).
+    #[serde(default)]
+    pub samples: Option<usize>,
+}
+
+/// A sweep range `[start, stop, step]`, or a single value.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum Range {
+    /// One value.
+    One(f64),
+    /// `[start, stop, step]`, stop included (to within step/1000).
+    Steps([f64; 3]),
+}
+
+impl Range {
+    /// The values of the range.
+    pub fn values(&self) -> Vec<f64> {
+        match *self {
+            Range::One(v) => vec![v],
+            Range::Steps([a, b, h]) => {
+                let n = ((b - a) / h + 1e-3).floor() as usize;
+                (0..=n).map(|k| a + k as f64 * h).collect()
+            }
+        }
+    }
+
+    fn check(&self) -> Result<(), String> {
+        match *self {
+            Range::One(v) if v.is_finite() && v > 0.0 => Ok(()),
+            Range::Steps([a, b, h]) if [a, b, h].iter().all(|v| v.is_finite()) && a > 0.0 && b >= a && h > 0.0 => {
+                if (b - a) / h > 10_000.0 {
+                    Err("more than 10 000 steps".into())
+                } else {
+                    Ok(())
+                }
+            }
+            _ => Err("expected a ratio > 0 or [start, stop, step] with 0 < start <= stop and step > 0".into()),
+        }
+    }
+}
+
+fn default_matrices() -> Vec<Matrix> {
+    Matrix::ALL.to_vec()
+}
+
+/// `kind = "sweep"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// Study name.
+    pub name: String,
+    /// Read the design's R this way for this study (default: as the design
+    /// says); r, l, L and the value of R are kept.
+    #[serde(default, rename = "R_is")]
+    pub r_is: Option<RReading>,
+    /// R/r values (R read as in the design).
+    #[serde(rename = "R_over_r")]
+    pub r_over_r: Range,
+    /// l/r values (default: the design's).
+    #[serde(default)]
+    pub l_over_r: Option<Range>,
+    /// Working modes (default [1, 2]).
+    #[serde(default = "default_panel_modes")]
+    pub modes: Vec<WorkingMode>,
+    /// Matrices (default all three).
+    #[serde(default = "default_matrices")]
+    pub matrices: Vec<Matrix>,
+    /// Cells per side of each map (default 101).
+    #[serde(default = "default_resolution")]
+    pub resolution: usize,
+    /// Orientation scan samples per reachable interval (default 48).
+    #[serde(default)]
+    pub samples: Option<usize>,
+}
+
+/// `kind = "paper_claims"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClaimsSpec {
+    /// Study name.
+    pub name: String,
+    /// Cells per side of the maps behind the verdicts (default 101).
+    #[serde(default = "default_resolution")]
+    pub resolution: usize,
+    /// R/r sweep for the index claims (default [0.25, 4.0, 0.05]).
+    #[serde(default = "default_claims_sweep", rename = "R_over_r")]
+    pub r_over_r: Range,
+}
+
+fn default_claims_sweep() -> Range {
+    Range::Steps([0.25, 4.0, 0.05])
+}
+
 impl StudySpec {
+    /// The study's own reading of R, when it overrides the design's.
+    pub fn r_is(&self) -> Option<RReading> {
+        match self {
+            StudySpec::KappaMap(s) => s.r_is,
+            StudySpec::KappaMapPanels(s) => s.r_is,
+            StudySpec::FixedOrientationMap(s) => s.r_is,
+            StudySpec::SingularityLoci(s) => s.r_is,
+            StudySpec::GlobalIndices(s) => s.r_is,
+            StudySpec::Sweep(s) => s.r_is,
+            _ => None,
+        }
+    }
+
     /// The study's name.
     pub fn name(&self) -> &str {
         match self {
             StudySpec::Poses(s) => &s.name,
             StudySpec::DirectKinematics(s) => &s.name,
             StudySpec::Isotropy(s) => &s.name,
+            StudySpec::KappaMap(s) => &s.name,
+            StudySpec::KappaMapPanels(s) => &s.name,
+            StudySpec::FixedOrientationMap(s) => &s.name,
+            StudySpec::SingularityLoci(s) => &s.name,
+            StudySpec::GlobalIndices(s) => &s.name,
+            StudySpec::Sweep(s) => &s.name,
+            StudySpec::PaperClaims(s) => &s.name,
         }
     }
 
@@ -114,6 +385,13 @@ impl StudySpec {
             StudySpec::Poses(_) => "poses",
             StudySpec::DirectKinematics(_) => "direct_kinematics",
             StudySpec::Isotropy(_) => "isotropy",
+            StudySpec::KappaMap(_) => "kappa_map",
+            StudySpec::KappaMapPanels(_) => "kappa_map_panels",
+            StudySpec::FixedOrientationMap(_) => "fixed_orientation_map",
+            StudySpec::SingularityLoci(_) => "singularity_loci",
+            StudySpec::GlobalIndices(_) => "global_indices",
+            StudySpec::Sweep(_) => "sweep",
+            StudySpec::PaperClaims(_) => "paper_claims",
         }
     }
 }
@@ -293,7 +571,18 @@ impl Scenario {
 }
 
 /// The study kinds, as written in `kind = "..."`.
-pub const STUDY_KINDS: [&str; 3] = ["poses", "direct_kinematics", "isotropy"];
+pub const STUDY_KINDS: [&str; 10] = [
+    "poses",
+    "direct_kinematics",
+    "isotropy",
+    "kappa_map",
+    "kappa_map_panels",
+    "fixed_orientation_map",
+    "singularity_loci",
+    "global_indices",
+    "sweep",
+    "paper_claims",
+];
 
 /// Parses the document by hand at the top level so that every table is
 /// deserialised straight from its spanned source: serde's internally tagged
@@ -350,6 +639,15 @@ fn parse_spec(path: &Path, text: &str) -> Result<ScenarioSpec, ScenarioError> {
                 "poses" => StudySpec::Poses(PosesSpec::deserialize(de()).map_err(err)?),
                 "direct_kinematics" => StudySpec::DirectKinematics(DkSpec::deserialize(de()).map_err(err)?),
                 "isotropy" => StudySpec::Isotropy(IsotropySpec::deserialize(de()).map_err(err)?),
+                "kappa_map" => StudySpec::KappaMap(KappaMapSpec::deserialize(de()).map_err(err)?),
+                "kappa_map_panels" => StudySpec::KappaMapPanels(PanelsSpec::deserialize(de()).map_err(err)?),
+                "fixed_orientation_map" => {
+                    StudySpec::FixedOrientationMap(FixedMapSpec::deserialize(de()).map_err(err)?)
+                }
+                "singularity_loci" => StudySpec::SingularityLoci(LociSpec::deserialize(de()).map_err(err)?),
+                "global_indices" => StudySpec::GlobalIndices(IndicesSpec::deserialize(de()).map_err(err)?),
+                "sweep" => StudySpec::Sweep(SweepSpec::deserialize(de()).map_err(err)?),
+                "paper_claims" => StudySpec::PaperClaims(ClaimsSpec::deserialize(de()).map_err(err)?),
                 other => {
                     return Err(at(
                         kind_span,
@@ -376,6 +674,50 @@ fn parse_spec(path: &Path, text: &str) -> Result<ScenarioSpec, ScenarioError> {
 
 fn finite_all(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
+}
+
+fn check_resolution(n: usize) -> Result<(), (&'static str, String)> {
+    if (2..=4001).contains(&n) {
+        Ok(())
+    } else {
+        Err(("resolution", format!("{n} (expected 2..4001 cells per side)")))
+    }
+}
+
+fn check_samples(n: Option<usize>) -> Result<(), (&'static str, String)> {
+    match n {
+        Some(n) if !(4..=100_000).contains(&n) => {
+            Err(("samples", format!("{n} (expected 4..100000 orientations per interval)")))
+        }
+        _ => Ok(()),
+    }
+}
+
+fn check_box(b: Option<[f64; 4]>) -> Result<(), (&'static str, String)> {
+    match b {
+        Some([x0, x1, y0, y1]) if !([x0, x1, y0, y1].iter().all(|v| v.is_finite()) && x0 < x1 && y0 < y1) => Err((
+            "box",
+            format!(
+                "{:?} (expected [x0, x1, y0, y1] with x0 < x1, y0 < y1, m)",
+                [x0, x1, y0, y1]
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
+fn check_theta(theta: Option<f64>, theta_deg: Option<f64>) -> Result<(), (&'static str, String)> {
+    match (theta, theta_deg) {
+        (Some(_), Some(_)) => Err(("theta_deg", "given together with theta (expected one of them)".into())),
+        (None, None) => Err(("theta", "missing (expected theta in rad, or theta_deg)".into())),
+        (Some(t), None) | (None, Some(t)) if !t.is_finite() => Err(("theta", format!("{t} (expected a finite angle)"))),
+        _ => Ok(()),
+    }
+}
+
+/// The orientation a study asks for (rad), from `theta` or `theta_deg`.
+pub fn study_theta(theta: Option<f64>, theta_deg: Option<f64>) -> f64 {
+    theta.or(theta_deg.map(f64::to_radians)).unwrap_or(0.0)
 }
 
 /// Study-level checks that serde cannot express: (key, message).
@@ -420,6 +762,51 @@ fn validate_study(s: &StudySpec) -> Result<(), (&'static str, String)> {
             if s.modes.is_empty() {
                 return Err(("modes", "empty (expected working modes 1..8)".into()));
             }
+        }
+        StudySpec::KappaMap(s) => {
+            check_resolution(s.resolution)?;
+            check_box(s.bounds)?;
+            check_samples(s.samples)?;
+        }
+        StudySpec::KappaMapPanels(s) => {
+            check_resolution(s.resolution)?;
+            check_box(s.bounds)?;
+            check_samples(s.samples)?;
+            if s.modes.is_empty() || s.modes.len() > 8 {
+                return Err(("modes", "expected 1 to 8 working modes (one panel each)".into()));
+            }
+        }
+        StudySpec::FixedOrientationMap(s) => {
+            check_resolution(s.resolution)?;
+            check_box(s.bounds)?;
+            check_theta(s.theta, s.theta_deg)?;
+        }
+        StudySpec::SingularityLoci(s) => {
+            check_resolution(s.resolution)?;
+            check_box(s.bounds)?;
+            check_theta(s.theta, s.theta_deg)?;
+        }
+        StudySpec::GlobalIndices(s) => {
+            check_resolution(s.resolution)?;
+            check_samples(s.samples)?;
+        }
+        StudySpec::Sweep(s) => {
+            check_resolution(s.resolution)?;
+            check_samples(s.samples)?;
+            s.r_over_r.check().map_err(|m| ("R_over_r", m))?;
+            if let Some(l) = &s.l_over_r {
+                l.check().map_err(|m| ("l_over_r", m))?;
+            }
+            if s.modes.is_empty() {
+                return Err(("modes", "empty (expected working modes 1..8)".into()));
+            }
+            if s.matrices.is_empty() {
+                return Err(("matrices", "empty (expected some of \"A\", \"B\", \"K\")".into()));
+            }
+        }
+        StudySpec::PaperClaims(s) => {
+            check_resolution(s.resolution)?;
+            s.r_over_r.check().map_err(|m| ("R_over_r", m))?;
         }
     }
     Ok(())

@@ -307,3 +307,62 @@ fn a_failed_run_keeps_the_previous_results() {
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
+
+#[test]
+fn indices_reports_the_convergence_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "d.toml", DESIGN);
+    let f = f.to_str().unwrap();
+    let out = isoloci()
+        .args([
+            "indices",
+            "--design",
+            f,
+            "--matrix",
+            "K",
+            "--mode",
+            "1",
+            "--resolution",
+            "61",
+            "--convergence",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let exact = v["S_exact"].as_f64().unwrap();
+    for key in ["at", "at_double"] {
+        let i = &v[key];
+        // The grid area converges to the exact polygon area: at 61 cells the
+        // boundary cells (about 4·61 of 61², each half in) bound the error
+        // near 3 %.
+        let s = i["S_grid"].as_f64().unwrap();
+        assert!((s - exact).abs() < 0.03 * exact, "{key}: S_grid {s} vs exact {exact}");
+        let k = i["kappa_mean"].as_f64().unwrap();
+        assert!(k > 0.0 && k < 1.0);
+    }
+    assert_eq!(v["at_double"]["resolution"], 122);
+    let change = v["change_kappa_mean"].as_f64().unwrap();
+    let direct = v["at_double"]["kappa_mean"].as_f64().unwrap() - v["at"]["kappa_mean"].as_f64().unwrap();
+    assert_eq!(change, direct);
+    rejects(
+        &["indices", "--design", f, "--matrix", "Q", "--mode", "1"],
+        &["--matrix", "A, B or K"],
+    );
+    rejects(&["indices", "--design", f, "--matrix", "A", "--mode", "9"], &["--mode"]);
+    rejects(
+        &[
+            "indices",
+            "--design",
+            f,
+            "--matrix",
+            "A",
+            "--mode",
+            "1",
+            "--resolution",
+            "1",
+        ],
+        &["--resolution"],
+    );
+}

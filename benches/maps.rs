@@ -1,0 +1,70 @@
+//! The issue-3 performance targets, on the paper's design (r = 1, l = 2,
+//! R = 2 read as the circumradius):
+//! - `figure_set`: the kappa* maps of Abar, B and Kbar in WM1 and WM2 on
+//!   201×201 cells, kappa accurate to 1e-6 (the default search); target
+//!   < 1 s wall on the 2-core machine.
+//! - `r_over_r_sweep`: R/r from 0.25 to 4 by 0.05, WM1 and WM2, all three
+//!   matrices, 101×101 cells, plus the exact workspace area; target < 20 s.
+//!
+//! Both use rayon's global pool (all cores), as `isoloci run` does.
+//!
+//! History (Intel Xeon, Sapphire Rapids, 2 cores, KVM; `cargo bench --bench maps`):
+//! - 2026-12-15: see README.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use isoloci::grid::Grid;
+use isoloci::maps::{Search, kappa_star_maps};
+use isoloci::workspace::{default_box, exact_area};
+use isoloci::{Design, RReading, WorkingMode};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn grid(design: &Design, n: usize) -> Grid {
+    let [x0, x1, y0, y1] = default_box(design);
+    Grid::new(x0, x1, y0, y1, n, n)
+}
+
+fn figure_set(c: &mut Criterion) {
+    let design = Design::with_big_r(1.0, 2.0, 2.0, RReading::Circumradius).unwrap();
+    let g = grid(&design, 201);
+    let search = Search::default();
+    let mut group = c.benchmark_group("maps");
+    group.sample_size(10).measurement_time(Duration::from_secs(10));
+    group.bench_function("figure_set_3x2_201", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for mode in [WorkingMode::ALL[0], WorkingMode::ALL[1]] {
+                let set = kappa_star_maps(&design, mode, g, &search, None, &|_| {}).unwrap();
+                acc += set.mean_kappa_star().iter().sum::<f64>();
+            }
+            black_box(acc)
+        })
+    });
+    group.finish();
+}
+
+fn sweep(c: &mut Criterion) {
+    let search = Search::default();
+    let designs: Vec<Design> = (0..=75)
+        .map(|k| Design::with_big_r(1.0, 2.0, 0.25 + 0.05 * k as f64, RReading::Circumradius).unwrap())
+        .collect();
+    let mut group = c.benchmark_group("maps");
+    group.sample_size(10).measurement_time(Duration::from_secs(120));
+    group.bench_function("r_over_r_sweep_76x2x3_101", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for d in &designs {
+                acc += exact_area(d);
+                for mode in [WorkingMode::ALL[0], WorkingMode::ALL[1]] {
+                    let set = kappa_star_maps(d, mode, grid(d, 101), &search, None, &|_| {}).unwrap();
+                    acc += set.mean_kappa_star().iter().sum::<f64>();
+                }
+            }
+            black_box(acc)
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, figure_set, sweep);
+criterion_main!(benches);

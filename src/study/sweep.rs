@@ -1,0 +1,306 @@
+//! `sweep`: the workspace area S and the mean conditioning over a range of
+//! designs (R/r, l/r), r and the R reading taken from the scenario's design,
+//! as the paper's Figs 9-12.
+
+use super::figures::{grid_for, md_images, written};
+use super::{Ctx, StudyError, StudyOutput};
+use crate::design::{Design, DesignSpec};
+use crate::grid::Matrix;
+use crate::maps::{Search, kappa_star_maps_for};
+use crate::mode::WorkingMode;
+use crate::output::{Csv, num};
+use crate::plot::{self, Marker, Series};
+use crate::scenario::SweepSpec;
+use crate::workspace::exact_area;
+
+/// One row of a sweep.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct SweepRow {
+    /// R/r.
+    #[serde(rename = "R_over_r")]
+    pub r_over_r: f64,
+    /// l/r.
+    pub l_over_r: f64,
+    /// Working mode.
+    pub mode: WorkingMode,
+    /// Matrix.
+    pub matrix: Matrix,
+    /// Exact workspace area (m²).
+    #[serde(rename = "S")]
+    pub s: f64,
+    /// Mean kappa* over the workspace.
+    pub kappa_mean: f64,
+    /// Mean kappa over the (x, y, theta) set.
+    pub kappa_mean_xyt: f64,
+    /// Workspace area from the grid (m²).
+    pub s_grid: f64,
+}
+
+/// The design at (R/r, l/r) keeping r, L and the R reading of `base`.
+pub(super) fn derived(base: &Design, r_over_r: f64, l_over_r: f64) -> Result<Design, StudyError> {
+    let spec = DesignSpec {
+        r: base.r(),
+        l: l_over_r * base.r(),
+        big_r: Some(r_over_r * base.r()),
+        r_is: Some(base.reading()),
+        rail_offset: None,
+        char_len: Some(base.char_len()),
+        stroke: None,
+    };
+    Design::from_spec(&spec)
+        .map_err(|e| StudyError::Invalid(format!("sweep point R/r = {r_over_r}, l/r = {l_over_r}: {e}")))
+}
+
+/// Every (R/r, l/r, mode, matrix) row, with one progress bar over all maps.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn sweep_rows(
+    ctx: &Ctx,
+    label: &str,
+    base: &Design,
+    points: &[(f64, f64)],
+    modes: &[WorkingMode],
+    matrices: &[Matrix],
+    resolution: usize,
+    samples: Option<usize>,
+) -> Result<Vec<SweepRow>, StudyError> {
+    let search = Search {
+        samples: samples.unwrap_or(Search::default().samples),
+        ..Search::default()
+    };
+    let which = Matrix::ALL.map(|m| matrices.contains(&m));
+    ctx.progress
+        .start(label, (points.len() * modes.len() * resolution * resolution) as u64);
+    let mut rows = Vec::new();
+    for &(rr, lr) in points {
+        let d = derived(base, rr, lr)?;
+        let s = exact_area(&d);
+        let grid = grid_for(&d, None, resolution);
+        for &mode in modes {
+            let set = kappa_star_maps_for(
+                &d,
+                mode,
+                grid,
+                &search,
+                ctx.threads,
+                &|n| ctx.progress.advance(n as u64),
+                which,
+            )
+            .map_err(|e| StudyError::Invalid(e.to_string()))?;
+            let (mean, mean_xyt) = (set.mean_kappa_star(), set.mean_kappa_xyt());
+            for &m in matrices {
+                rows.push(SweepRow {
+                    r_over_r: rr,
+                    l_over_r: lr,
+                    mode,
+                    matrix: m,
+                    s,
+                    kappa_mean: mean[m.slot()],
+                    kappa_mean_xyt: mean_xyt[m.slot()],
+                    s_grid: set.grid_area(),
+                });
+            }
+        }
+    }
+    ctx.progress.finish();
+    Ok(rows)
+}
+
+/// The x value of the maximum of `y` (first one on ties).
+pub(crate) fn argmax(x: &[f64], y: &[f64]) -> Option<f64> {
+    let mut best: Option<(f64, f64)> = None;
+    for (&a, &b) in x.iter().zip(y) {
+        if b.is_finite() && best.is_none_or(|(_, v)| b > v) {
+            best = Some((a, b));
+        }
+    }
+    best.map(|(a, _)| a)
+}
+
+pub(super) fn run(ctx: &Ctx, s: &SweepSpec) -> Result<StudyOutput, StudyError> {
+    let rrs = s.r_over_r.values();
+    let lrs = s
+        .l_over_r
+        .map_or_else(|| vec![ctx.design.l() / ctx.design.r()], |r| r.values());
+    let points: Vec<(f64, f64)> = lrs.iter().flat_map(|&l| rrs.iter().map(move |&r| (r, l))).collect();
+    let rows = sweep_rows(
+        ctx,
+        &s.name,
+        ctx.design,
+        &points,
+        &s.modes,
+        &s.matrices,
+        s.resolution,
+        s.samples,
+    )?;
+    let mut csv = Csv::new(&[
+        "R_over_r",
+        "l_over_r",
+        "mode",
+        "matrix",
+        "S",
+        "kappa_mean",
+        "kappa_mean_xyt",
+        "S_grid",
+        "resolution",
+    ]);
+    for r in &rows {
+        csv.row(&[
+            num(r.r_over_r),
+            num(r.l_over_r),
+            r.mode.number().to_string(),
+            r.matrix.to_string(),
+            num(r.s),
+            num(r.kappa_mean),
+            num(r.kappa_mean_xyt),
+            num(r.s_grid),
+            s.resolution.to_string(),
+        ]);
+    }
+    let csv_name = format!("{}.csv", s.name);
+    csv.write(&ctx.dir.join(&csv_name))?;
+    let mut files = vec![csv_name];
+    let mut report = format!(
+        "## {} (sweep)\n\nWorkspace area S and mean conditioning against R/r ({} reading of R), as the paper's Figs 9-12; {}×{} cells per map.\n\n",
+        s.name,
+        ctx.design.reading().as_str(),
+        s.resolution,
+        s.resolution
+    );
+    let mut summary = Vec::new();
+    for &lr in &lrs {
+        let tag = if lrs.len() > 1 {
+            format!("_l{lr}")
+        } else {
+            String::new()
+        };
+        let sel = |mode: WorkingMode, m: Matrix| -> Vec<&SweepRow> {
+            rows.iter()
+                .filter(|r| r.l_over_r == lr && r.mode == mode && r.matrix == m)
+                .collect()
+        };
+        // S (identical for every mode with infinite rails).
+        let first = sel(s.modes[0], s.matrices[0]);
+        let x: Vec<f64> = first.iter().map(|r| r.r_over_r).collect();
+        let y: Vec<f64> = first.iter().map(|r| r.s).collect();
+        // S is exact and can be flat over a range of R/r: mark where it is
+        // within 1e-9 (relative) of its maximum.
+        let s_max = y
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .fold(f64::NEG_INFINITY, f64::max);
+        let at_max: Vec<f64> = x
+            .iter()
+            .zip(&y)
+            .filter(|(_, v)| **v >= s_max * (1.0 - 1e-9))
+            .map(|(&a, _)| a)
+            .collect();
+        let best_s = at_max.first().copied();
+        let stem = format!("{}{tag}_S", s.name);
+        let mut markers: Vec<Marker> = Vec::new();
+        match (at_max.first(), at_max.last()) {
+            (Some(&a), Some(&b)) if b > a => {
+                markers.push(Marker {
+                    x: a,
+                    label: format!("max from R/r = {a:.2}"),
+                    claimed: false,
+                });
+                markers.push(Marker {
+                    x: b,
+                    label: format!("to {b:.2}"),
+                    claimed: false,
+                });
+            }
+            (Some(&a), _) => markers.push(Marker {
+                x: a,
+                label: format!("max at R/r = {a:.2}"),
+                claimed: false,
+            }),
+            _ => {}
+        }
+        // The paper's claims are for l/r = 2 (its Figs 9-12).
+        let paper = (lr - 2.0).abs() < 1e-9;
+        if paper {
+            markers.push(Marker {
+                x: 0.5,
+                label: "paper: max at 0.5".into(),
+                claimed: true,
+            });
+        }
+        let f = written(
+            plot::curves(
+                &[Series {
+                    name: "S".into(),
+                    x: x.clone(),
+                    y,
+                }],
+                "R/r",
+                "S (m²)",
+                &format!("Workspace area S against R/r, l/r = {lr}"),
+                &markers,
+                &ctx.dir.join(&stem),
+            ),
+            ctx.dir,
+        )?;
+        report += &md_images(&f, &format!("S against R/r, l/r = {lr}"));
+        files.extend(f);
+        if let (Some(a), Some(b)) = (best_s, at_max.last()) {
+            summary.push(format!("S max {s_max:.6} m² at R/r = {a:.2}..{b:.2} (l/r = {lr})"));
+        }
+        for &m in &s.matrices {
+            let series: Vec<Series> = s
+                .modes
+                .iter()
+                .map(|&mode| {
+                    let rs = sel(mode, m);
+                    Series {
+                        name: format!("WM{}", mode.number()),
+                        x: rs.iter().map(|r| r.r_over_r).collect(),
+                        y: rs.iter().map(|r| r.kappa_mean).collect(),
+                    }
+                })
+                .collect();
+            let mut markers: Vec<Marker> = series
+                .iter()
+                .filter_map(|se| {
+                    argmax(&se.x, &se.y).map(|v| Marker {
+                        x: v,
+                        label: format!("{} max at {v:.2}", se.name),
+                        claimed: false,
+                    })
+                })
+                .collect();
+            if paper && m != Matrix::B && s.modes.contains(&WorkingMode::ALL[1]) {
+                markers.push(Marker {
+                    x: 2.0,
+                    label: "paper: WM2 max at 2".into(),
+                    claimed: true,
+                });
+            }
+            let stem = format!("{}{tag}_kappa_{}", s.name, m);
+            let title = format!(
+                "Mean of max over theta of kappa({}) against R/r, l/r = {lr}",
+                m.paper_name()
+            );
+            let f = written(
+                plot::curves(
+                    &series,
+                    "R/r",
+                    &format!("mean kappa*({})", m.paper_name()),
+                    &title,
+                    &markers,
+                    &ctx.dir.join(&stem),
+                ),
+                ctx.dir,
+            )?;
+            report += &md_images(&f, &title);
+            files.extend(f);
+        }
+    }
+    report += &format!("Data: {}.\n", files[0]);
+    Ok(StudyOutput {
+        files,
+        summary: summary.join("; "),
+        report,
+    })
+}

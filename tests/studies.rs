@@ -1,0 +1,202 @@
+//! The issue-3 study kinds end to end on tiny grids: the files each writes,
+//! their formats, and relations the geometry implies between them.
+
+use isoloci::scenario::Scenario;
+use std::path::{Path, PathBuf};
+
+fn run(text: &str) -> (tempfile::TempDir, PathBuf, serde_json::Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("s.toml");
+    std::fs::write(&file, text).unwrap();
+    let s = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
+    let out = dir.path().join("out");
+    let options = isoloci::run::RunOptions {
+        threads: Some(2),
+        progress: &isoloci::progress::Silent,
+    };
+    isoloci::run::run(&s, &out, &options, |_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
+    let summary = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    (dir, out, summary)
+}
+
+fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(str::to_string).collect();
+    (
+        header,
+        lines.map(|l| l.split(',').map(str::to_string).collect()).collect(),
+    )
+}
+
+fn col(header: &[String], name: &str) -> usize {
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
+}
+
+const DESIGN: &str = "[design]\nr = 1.0\nl = 2.0\nR = 2.0\n";
+
+#[test]
+fn every_new_kind_writes_its_files_and_the_report_shows_every_figure() {
+    let text = format!(
+        "{DESIGN}
+[[study]]
+name = \"map\"
+kind = \"kappa_map\"
+matrix = \"K\"
+mode = 1
+resolution = 21
+
+[[study]]
+name = \"panels\"
+kind = \"kappa_map_panels\"
+matrix = \"B\"
+resolution = 21
+
+[[study]]
+name = \"fixed\"
+kind = \"fixed_orientation_map\"
+matrix = \"A\"
+mode = 2
+theta_deg = 10.0
+resolution = 21
+
+[[study]]
+name = \"loci\"
+kind = \"singularity_loci\"
+theta = 0.2
+resolution = 41
+
+[[study]]
+name = \"idx\"
+kind = \"global_indices\"
+matrix = \"A\"
+mode = 1
+resolution = 15
+convergence = true
+
+[[study]]
+name = \"sw\"
+kind = \"sweep\"
+R_over_r = [1.5, 2.5, 0.5]
+modes = [1, 2]
+matrices = [\"A\", \"B\"]
+resolution = 11
+
+[[study]]
+name = \"claims\"
+kind = \"paper_claims\"
+resolution = 15
+R_over_r = [1.5, 2.5, 0.5]
+"
+    );
+    let (_tmp, out, summary) = run(&text);
+    let studies = summary["studies"].as_array().unwrap();
+    assert_eq!(studies.len(), 7);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for st in studies {
+        for f in st["files"].as_array().unwrap() {
+            let f = f.as_str().unwrap();
+            assert!(std::fs::metadata(out.join(f)).unwrap().len() > 0, "{f} empty");
+            if f.ends_with(".png") {
+                assert!(report.contains(&format!("]({f})")), "report.md does not show {f}");
+                assert!(out.join(f).with_extension("svg").exists(), "{f} has no SVG twin");
+            }
+        }
+    }
+
+    // A map's CSV: the documented header, one row per cell, NaN outside the
+    // workspace, kappa in [0, 1].
+    let (h, rows) = csv(&out.join("map.csv"));
+    assert_eq!(h, ["x", "y", "kappa", "theta_opt"]);
+    assert_eq!(rows.len(), 21 * 21);
+    let k: Vec<f64> = rows.iter().map(|r| r[2].parse::<f64>().unwrap()).collect();
+    assert!(k.iter().any(|v| v.is_nan()) && k.iter().any(|v| v.is_finite()));
+    assert!(k.iter().filter(|v| v.is_finite()).all(|&v| (0.0..=1.0).contains(&v)));
+
+    // B is the same in WM1 and WM2 (only the signs of m_i differ).
+    let (_, b1) = csv(&out.join("panels_wm1.csv"));
+    let (_, b2) = csv(&out.join("panels_wm2.csv"));
+    for (a, b) in b1.iter().zip(&b2) {
+        let (ka, kb) = (a[2].parse::<f64>().unwrap(), b[2].parse::<f64>().unwrap());
+        assert!(
+            ka.is_nan() && kb.is_nan() || (ka - kb).abs() <= 1e-12,
+            "B maps differ: {ka} vs {kb}"
+        );
+    }
+
+    // The sweep: one row per (R/r, l/r, mode, matrix), the documented
+    // columns, S the same for every mode and matrix at one R/r.
+    let (h, rows) = csv(&out.join("sw.csv"));
+    assert_eq!(&h[..6], ["R_over_r", "l_over_r", "mode", "matrix", "S", "kappa_mean"]);
+    assert_eq!(rows.len(), 3 * 2 * 2);
+    let (rr, s) = (col(&h, "R_over_r"), col(&h, "S"));
+    for r in &rows {
+        let same: Vec<&Vec<String>> = rows.iter().filter(|o| o[rr] == r[rr]).collect();
+        assert!(same.iter().all(|o| o[s] == r[s]));
+    }
+
+    // Claims: both readings of every claim, each with a verdict from the
+    // three allowed and its evidence.
+    let claims: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("claims.json")).unwrap()).unwrap();
+    let claims = claims.as_array().unwrap();
+    assert!(claims.len() >= 24);
+    for c in claims {
+        for key in ["id", "claim", "reading", "verdict", "evidence"] {
+            assert!(c.get(key).is_some(), "claim without {key}: {c}");
+        }
+        assert!(["holds", "fails", "inconclusive"].contains(&c["verdict"].as_str().unwrap()));
+        assert!(c["evidence"]["rule"].is_string(), "claim {} states no rule", c["id"]);
+    }
+    for reading in ["circumradius", "inradius"] {
+        assert_eq!(
+            claims.iter().filter(|c| c["reading"] == reading).count(),
+            claims.len() / 2
+        );
+    }
+    // Claims whose verdicts follow from exact relations hold under both
+    // readings, whatever the grid: B is mode-independent and L = sqrt(2) r
+    // makes the best-conditioned pose isotropic.
+    for id in [
+        "B_maps_WM1_WM2_identical",
+        "mean_kappa_B_same_WM1_WM2",
+        "L_sqrt2_r_isotropic",
+        "mode_symmetries",
+    ] {
+        for c in claims.iter().filter(|c| c["id"] == id) {
+            assert_eq!(c["verdict"], "holds", "{id} under {}: {}", c["reading"], c["evidence"]);
+        }
+    }
+    // The isotropy claim "r = R/2" is a statement about how R is read: it
+    // holds for the circumradius and fails for the inradius (MODEL.md).
+    let iso = |reading: &str| {
+        claims
+            .iter()
+            .find(|c| c["id"] == "isotropy_r_is_R_over_2" && c["reading"] == reading)
+            .unwrap()["verdict"]
+            .clone()
+    };
+    assert_eq!(iso("circumradius"), "holds");
+    assert_eq!(iso("inradius"), "fails");
+    assert!(out.join("claims.md").exists());
+}
+
+#[test]
+fn a_study_can_read_r_its_own_way() {
+    let base = "[design]\nr = 1.0\nl = 2.0\nR = 2.0\nR_is = \"inradius\"\n";
+    let map = "\n[[study]]\nname = \"m\"\nkind = \"kappa_map\"\nmatrix = \"A\"\nmode = 1\nresolution = 17\n";
+    let (_a, direct, _) = run(&format!("{base}{map}"));
+    let (_b, overridden, _) = run(&format!("{DESIGN}{map}R_is = \"inradius\"\n"));
+    assert_eq!(
+        std::fs::read_to_string(direct.join("m.csv")).unwrap(),
+        std::fs::read_to_string(overridden.join("m.csv")).unwrap()
+    );
+    let (_c, circum, _) = run(&format!("{DESIGN}{map}"));
+    assert_ne!(
+        std::fs::read_to_string(direct.join("m.csv")).unwrap(),
+        std::fs::read_to_string(circum.join("m.csv")).unwrap()
+    );
+}
