@@ -1328,19 +1328,24 @@ impl Figure for CurvesFigure<'_> {
 
         // Vertical markers: dashed lines, labels along the top, staggered.
         let mut label_boxes: Vec<Bbox> = Vec::new();
-        for m in self
+        let shown: Vec<&Marker> = self
             .markers
             .iter()
             .filter(|m| m.x.is_finite() && m.x >= x0 && m.x <= x1)
-        {
-            let (x, label) = (&m.x, &m.label);
-            let px = view.map((*x, y0)).0;
+            .collect();
+        // Lines first, then the labels over them.
+        for m in &shown {
+            let px = view.map((m.x, y0)).0;
             let ink = if m.claimed { CLAIMED } else { RGBColor(70, 70, 70) };
             if m.claimed {
                 pen.dotted((px, plot.y1), (px, plot.y0), ink, 2)?;
             } else {
                 pen.dashed((px, plot.y1), (px, plot.y0), ink, 2)?;
             }
+        }
+        for m in &shown {
+            let label = &m.label;
+            let px = view.map((m.x, y0)).0;
             if label.is_empty() {
                 continue;
             }

@@ -5,6 +5,10 @@ use isoloci::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
 fn run(text: &str) -> (tempfile::TempDir, PathBuf, serde_json::Value) {
+    run_on(text, 2)
+}
+
+fn run_on(text: &str, threads: usize) -> (tempfile::TempDir, PathBuf, serde_json::Value) {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("s.toml");
     std::fs::write(&file, text).unwrap();
@@ -199,4 +203,33 @@ fn a_study_can_read_r_its_own_way() {
         std::fs::read_to_string(direct.join("m.csv")).unwrap(),
         std::fs::read_to_string(circum.join("m.csv")).unwrap()
     );
+}
+
+#[test]
+fn a_run_writes_the_same_bytes_on_one_thread_and_on_three() {
+    let text = format!(
+        "{DESIGN}
+[[study]]
+name = \"sw\"
+kind = \"sweep\"
+R_over_r = [1.0, 3.0, 1.0]
+resolution = 13
+
+[[study]]
+name = \"map\"
+kind = \"kappa_map\"
+matrix = \"A\"
+mode = 2
+resolution = 23
+"
+    );
+    let (_a, one, _) = run_on(&text, 1);
+    let (_b, three, _) = run_on(&text, 3);
+    for f in ["sw.csv", "map.csv", "map.json"] {
+        assert_eq!(
+            std::fs::read(one.join(f)).unwrap(),
+            std::fs::read(three.join(f)).unwrap(),
+            "{f} depends on the thread count"
+        );
+    }
 }

@@ -202,12 +202,12 @@ pub(super) fn run(ctx: &Ctx, s: &SweepSpec) -> Result<StudyOutput, StudyError> {
             (Some(&a), Some(&b)) if b > a => {
                 markers.push(Marker {
                     x: a,
-                    label: format!("max from R/r = {a:.2}"),
+                    label: format!("S maximal on [{a:.2}, {b:.2}]"),
                     claimed: false,
                 });
                 markers.push(Marker {
                     x: b,
-                    label: format!("to {b:.2}"),
+                    label: String::new(),
                     claimed: false,
                 });
             }
