@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod approach;
 pub mod conditioning;
 pub mod design;
 pub mod dk;

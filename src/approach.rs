@@ -1,0 +1,374 @@
+//! Walks towards a singularity: poses on a straight line (at fixed
+//! orientation) from a well-conditioned start to a parallel singularity
+//! (det A = 0) or to a serial singularity of one leg (m_i = 0), spaced so
+//! that kappa(Kbar) falls geometrically.
+//!
+//! - **Parallel.** The direction (unless given) is the one, among 360
+//!   directions of the plane, along which det A first changes sign while
+//!   every leg still reaches and every |m_i| is at least l/4 (the det A = 0
+//!   curves end on the serial ones, where both kinds would mix); the crossing is bracketed by marching and then
+//!   bisected to the last bit. Near it kappa falls linearly with the
+//!   distance.
+//! - **Serial, leg i.** `m_i = 0` where `|h_i| = l`, and
+//!   `h_i = n_i·p - d + r·cos(theta)` is linear in p: moving P along
+//!   `sign(h_i)·n_i` reaches it at the distance `l - |h_i|`, in closed form.
+//!   Near it kappa falls as the square root of the distance
+//!   (`m_i = sqrt(l² - h_i²)`).
+//!
+//! In both cases the points are the solutions of `kappa(Kbar)(t) = target_j`
+//! with `target_j = kappa_0·10^(-j/per_decade)`, found by bisection on the
+//! segment between the previous point and the singular end (where kappa is
+//! 0), so the list is ordered from the start towards the singularity.
+
+use crate::design::Design;
+use crate::geometry::{Pose, V2};
+use crate::mode::WorkingMode;
+use serde::Serialize;
+
+/// Which singularity to walk towards.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase", tag = "kind")]
+pub enum Target {
+    /// det A = 0.
+    Parallel,
+    /// m_i = 0 of leg `leg` (0-based).
+    Serial {
+        /// The leg, 0-based.
+        leg: usize,
+    },
+}
+
+/// One point of an approach.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ApproachPoint {
+    /// The pose.
+    pub pose: Pose,
+    /// kappa(Kbar) there.
+    pub kappa_k: f64,
+    /// kappa(Abar) there.
+    pub kappa_a: f64,
+    /// det A (m³... in the units of A's rows: m, m, m²).
+    pub det_a: f64,
+    /// m_i (m).
+    pub m: [f64; 3],
+    /// Distance from P to the singular point along the line (m).
+    pub distance: f64,
+}
+
+/// A walk towards a singularity.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Approach {
+    /// What it walks towards.
+    pub target: Target,
+    /// The start pose.
+    pub start: Pose,
+    /// Unit direction of the walk in the plane.
+    pub direction: [f64; 2],
+    /// The singular pose at the end of the line.
+    pub singular: Pose,
+    /// The points, from the start (kappa_0) down to the smallest kappa.
+    pub points: Vec<ApproachPoint>,
+}
+
+/// Why no approach could be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ApproachError {
+    /// The start pose cannot be assembled in the mode.
+    #[error("start pose ({x}, {y}, {theta}) is not reachable in {mode}", x = pose.x, y = pose.y, theta = pose.theta)]
+    Unreachable {
+        /// The start.
+        pose: Pose,
+        /// The mode.
+        mode: WorkingMode,
+    },
+    /// No singularity of the kind on any line through the start (parallel),
+    /// or the line to it leaves the workspace first (serial, or a given
+    /// parallel direction).
+    #[error("{0}")]
+    NotFound(String),
+    /// A parameter out of range.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// Smallest |m_i|/l at the parallel crossing for it to count as clear of
+/// the serial singularities.
+const SERIAL_CLEARANCE: f64 = 0.25;
+
+fn eval(design: &Design, mode: WorkingMode, pose: Pose) -> Option<(f64, f64, f64, [f64; 3])> {
+    let j = design.jacobians_at(pose, mode)?;
+    let k = j.kappas();
+    Some((k[2], k[0], j.det_a(), j.m))
+}
+
+fn at(start: Pose, dir: V2, t: f64) -> Pose {
+    Pose::new(start.x + t * dir.x, start.y + t * dir.y, start.theta)
+}
+
+/// The first sign change of det A along `start + t·dir`, t in (0, t_max],
+/// while every leg reaches; bisected to adjacent floating-point values.
+fn parallel_crossing(design: &Design, mode: WorkingMode, start: Pose, dir: V2, t_max: f64) -> Option<f64> {
+    let (_, _, det0, _) = eval(design, mode, start)?;
+    let n = 2000;
+    let h = t_max / n as f64;
+    let mut lo = 0.0;
+    for k in 1..=n {
+        let t = k as f64 * h;
+        let (_, _, det, _) = eval(design, mode, at(start, dir, t))?; // left the workspace: none on this line
+        if det == 0.0 || det.signum() != det0.signum() {
+            let mut hi = t;
+            while hi - lo > f64::EPSILON * hi.abs().max(1e-300) * 2.0 {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                match eval(design, mode, at(start, dir, mid)) {
+                    Some((_, _, d, _)) if d != 0.0 && d.signum() == det0.signum() => lo = mid,
+                    _ => hi = mid,
+                }
+            }
+            return Some(hi);
+        }
+        lo = t;
+    }
+    None
+}
+
+/// Builds the approach. `direction` (need not be unit) fixes the line for a
+/// parallel approach; for a serial one it is always `sign(h_i)·n_i`.
+/// `kappa_min` in (0, kappa_0) is where the points stop; `per_decade` >= 1
+/// points per factor 10 of kappa.
+pub fn approach(
+    design: &Design,
+    mode: WorkingMode,
+    start: Pose,
+    target: Target,
+    direction: Option<[f64; 2]>,
+    kappa_min: f64,
+    per_decade: usize,
+) -> Result<Approach, ApproachError> {
+    if !(kappa_min > 0.0 && kappa_min < 1.0) {
+        return Err(ApproachError::Invalid(format!(
+            "kappa_min = {kappa_min}: expected 0 < kappa_min < 1"
+        )));
+    }
+    if per_decade == 0 || per_decade > 100 {
+        return Err(ApproachError::Invalid(format!(
+            "points per decade = {per_decade}: expected 1..100"
+        )));
+    }
+    let Some((kappa0, _, _, _)) = eval(design, mode, start) else {
+        return Err(ApproachError::Unreachable { pose: start, mode });
+    };
+    let reach = design.l() + design.r() + design.rail_offset();
+    let (dir, t_end) = match target {
+        Target::Serial { leg } => {
+            if leg > 2 {
+                return Err(ApproachError::Invalid(format!("leg {}: expected 1..3", leg + 1)));
+            }
+            let rail = &design.rails()[leg];
+            let h = rail.n.dot(&start.p()) - design.rail_offset() + design.r() * start.theta.cos();
+            let s = if h < 0.0 { -1.0 } else { 1.0 };
+            let dir = rail.n * s;
+            let t_end = design.l() - h.abs();
+            // Every point before the end must keep the other legs reaching.
+            for k in 1..=200 {
+                let t = t_end * k as f64 / 200.0 * (1.0 - 1e-12);
+                if eval(design, mode, at(start, dir, t)).is_none() {
+                    return Err(ApproachError::NotFound(format!(
+                        "the line from the start along {}n_{} leaves the workspace (another leg out of reach) at {:.4} m, before m_{} = 0 at {:.4} m",
+                        if s < 0.0 { "-" } else { "+" },
+                        leg + 1,
+                        t,
+                        leg + 1,
+                        t_end
+                    )));
+                }
+            }
+            (dir, t_end)
+        }
+        Target::Parallel => match direction {
+            Some([dx, dy]) => {
+                let n = (dx * dx + dy * dy).sqrt();
+                if !(n.is_finite() && n > 0.0) {
+                    return Err(ApproachError::Invalid(format!(
+                        "direction [{dx}, {dy}]: expected a non-zero vector"
+                    )));
+                }
+                let dir = V2::new(dx / n, dy / n);
+                let t = parallel_crossing(design, mode, start, dir, 2.0 * reach).ok_or_else(|| {
+                    ApproachError::NotFound(format!(
+                        "no parallel singularity along [{:.4}, {:.4}] from the start before the line leaves the workspace",
+                        dir.x, dir.y
+                    ))
+                })?;
+                (dir, t)
+            }
+            None => {
+                // The nearest crossing that is clear of the serial
+                // singularities (min |m_i| >= SERIAL_CLEARANCE·l there), so
+                // the walk sees the parallel singularity alone; failing
+                // that, the clearest one.
+                let mut near: Option<(V2, f64)> = None;
+                let mut clearest: Option<(V2, f64, f64)> = None;
+                for k in 0..360 {
+                    let a = (k as f64).to_radians();
+                    let dir = V2::new(a.cos(), a.sin());
+                    let Some(t) = parallel_crossing(design, mode, start, dir, 2.0 * reach) else {
+                        continue;
+                    };
+                    let margin = design.jacobians_at(at(start, dir, t), mode).map_or(0.0, |j| {
+                        j.m.iter().fold(f64::INFINITY, |a, m| a.min(m.abs())) / design.l()
+                    });
+                    if margin >= SERIAL_CLEARANCE && near.is_none_or(|b| t < b.1) {
+                        near = Some((dir, t));
+                    }
+                    if clearest.is_none_or(|c| margin > c.2) {
+                        clearest = Some((dir, t, margin));
+                    }
+                }
+                near.or(clearest.map(|c| (c.0, c.1))).ok_or_else(|| {
+                    ApproachError::NotFound(format!(
+                        "no parallel singularity on any line through the start at theta = {:.4} in {mode}",
+                        start.theta
+                    ))
+                })?
+            }
+        },
+    };
+    let singular = at(start, dir, t_end);
+    let mut points = Vec::new();
+    let mut lo = 0.0;
+    let mut j = 0;
+    loop {
+        let goal = kappa0 * 10f64.powf(-(j as f64) / per_decade as f64);
+        if goal < kappa_min * (1.0 - 1e-12) {
+            break;
+        }
+        let t = if j == 0 {
+            0.0
+        } else {
+            // kappa(lo) > goal, kappa(t_end) = 0 (or unreachable: treated as 0).
+            let mut a = lo;
+            let mut b = t_end;
+            for _ in 0..200 {
+                let mid = 0.5 * (a + b);
+                if mid <= a || mid >= b {
+                    break;
+                }
+                match eval(design, mode, at(start, dir, mid)) {
+                    Some((k, ..)) if k > goal => a = mid,
+                    _ => b = mid,
+                }
+            }
+            a
+        };
+        let pose = at(start, dir, t);
+        let Some((kappa_k, kappa_a, det_a, m)) = eval(design, mode, pose) else {
+            break;
+        };
+        points.push(ApproachPoint {
+            pose,
+            kappa_k,
+            kappa_a,
+            det_a,
+            m,
+            distance: t_end - t,
+        });
+        lo = t;
+        j += 1;
+    }
+    Ok(Approach {
+        target,
+        start,
+        direction: [dir.x, dir.y],
+        singular,
+        points,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper() -> Design {
+        Design::new(1.0, 2.0, 1.0).unwrap()
+    }
+
+    #[test]
+    fn serial_walk_ends_where_the_leg_is_perpendicular_to_its_rail() {
+        let d = paper();
+        let wm1 = WorkingMode::new(1).unwrap();
+        let a = approach(
+            &d,
+            wm1,
+            Pose::new(0.0, 0.0, 0.0),
+            Target::Serial { leg: 0 },
+            None,
+            1e-4,
+            2,
+        )
+        .unwrap();
+        // From O at theta = 0 (h = 0) along n_1: m_1 = 0 after exactly l.
+        assert!((a.singular.p() - d.rails()[0].n * d.l()).norm() < 1e-12);
+        assert!(a.points.len() >= 8, "{} points", a.points.len());
+        for w in a.points.windows(2) {
+            assert!(w[1].kappa_k < w[0].kappa_k && w[1].distance < w[0].distance);
+            // A factor sqrt(10) per point (2 per decade), to bisection accuracy.
+            assert!((w[0].kappa_k / w[1].kappa_k - 10f64.sqrt()).abs() < 1e-6, "{:?}", w);
+        }
+        // m_1 -> 0 like sqrt(distance): m_1² = l² - h² = (l - h)(l + h).
+        for p in &a.points[1..] {
+            let want = (p.distance * (2.0 * d.l() - p.distance)).sqrt();
+            assert!((p.m[0].abs() - want).abs() <= 1e-9 * d.l(), "{} vs {want}", p.m[0]);
+        }
+    }
+
+    #[test]
+    fn parallel_walk_ends_on_det_a_zero() {
+        let d = paper();
+        for mode in [1, 2] {
+            let mode = WorkingMode::new(mode).unwrap();
+            let start = d.best_conditioned(mode).unwrap().pose;
+            let a = approach(&d, mode, start, Target::Parallel, None, 1e-4, 1).unwrap();
+            let last = a.points.last().unwrap();
+            // One point per decade, down to kappa_min = 1e-4.
+            assert!(last.kappa_k >= 0.999e-4 && last.kappa_k < 1.001e-3, "{}", last.kappa_k);
+            for (j, p) in a.points.iter().enumerate() {
+                let want = a.points[0].kappa_k * 10f64.powi(-(j as i32));
+                assert!(
+                    (p.kappa_k / want - 1.0).abs() < 1e-6,
+                    "point {j}: {} vs {want}",
+                    p.kappa_k
+                );
+            }
+            // det A changes sign across the singular end.
+            let dir = V2::new(a.direction[0], a.direction[1]);
+            let t = (a.singular.p() - start.p()).norm();
+            let before = d.jacobians_at(at(start, dir, t * (1.0 - 1e-9)), mode).unwrap().det_a();
+            let after = d
+                .jacobians_at(at(start, dir, t * (1.0 + 1e-9)), mode)
+                .map(|j| j.det_a());
+            assert!(
+                after.is_none_or(|a| a.signum() != before.signum()),
+                "{before} {after:?}"
+            );
+            // Near the end kappa falls linearly with the distance.
+            let n = a.points.len();
+            let (p, q) = (&a.points[n - 2], &a.points[n - 1]);
+            let ratio = (p.kappa_k / q.kappa_k) / (p.distance / q.distance);
+            assert!((ratio - 1.0).abs() < 0.01, "kappa ratio / distance ratio = {ratio}");
+        }
+    }
+
+    #[test]
+    fn bad_parameters_are_errors() {
+        let d = paper();
+        let wm1 = WorkingMode::new(1).unwrap();
+        let o = Pose::new(0.0, 0.0, 0.0);
+        assert!(approach(&d, wm1, o, Target::Parallel, None, 0.0, 2).is_err());
+        assert!(approach(&d, wm1, o, Target::Serial { leg: 3 }, None, 1e-3, 2).is_err());
+        assert!(approach(&d, wm1, Pose::new(9.0, 9.0, 0.0), Target::Parallel, None, 1e-3, 2).is_err());
+        assert!(approach(&d, wm1, o, Target::Parallel, Some([0.0, 0.0]), 1e-3, 2).is_err());
+    }
+}
