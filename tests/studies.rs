@@ -15,7 +15,7 @@ fn run_on(text: &str, threads: usize) -> (tempfile::TempDir, PathBuf, serde_json
     let s = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
     let out = dir.path().join("out");
     let options = isoloci::run::RunOptions {
-        threads: Some(2),
+        threads: Some(threads),
         progress: &isoloci::progress::Silent,
     };
     isoloci::run::run(&s, &out, &options, |_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
