@@ -20,6 +20,7 @@ pub mod plot;
 pub mod progress;
 pub mod run;
 pub mod scenario;
+pub mod sim;
 pub mod statics;
 pub mod study;
 pub mod text;

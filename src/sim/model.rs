@@ -1,0 +1,698 @@
+//! The rapier model of one 3-PRR at one pose: bodies, joints, actuators and
+//! the read-back of pose, joint coordinates, actuator forces and constraint
+//! violation. See the module docs of [`crate::sim`] for the topology choice.
+//!
+//! Every conversion between the analytic core's nalgebra vectors and rapier's
+//! glam vectors happens in this file (`to_glam`, `from_glam`).
+
+use super::SimError;
+use crate::design::Design;
+use crate::geometry::{Pose, V2, angle_diff, rail_angle};
+use crate::ik::Posture;
+use crate::mode::WorkingMode;
+use rapier2d_f64::prelude::{
+    GenericJoint, ImpulseJointHandle, IntegrationParameters, JointAxis, MassProperties, MotorModel,
+    MultibodyJointHandle, PhysicsWorld, Pose as GPose, PrismaticJointBuilder, RevoluteJointBuilder, RigidBodyBuilder,
+    RigidBodyHandle, Rotation, Vector,
+};
+use serde::{Deserialize, Serialize};
+
+/// How the closed chain is cut into a reduced-coordinate tree plus
+/// loop-closing impulse joints (see the measured table in [`crate::sim`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Topology {
+    /// Multibody tree rooted at the platform (platform→link_i→slider_i
+    /// revolutes); the three motorised prismatic joints slider_i–ground are
+    /// the loop-closing impulse joints. The default: the most accurate.
+    #[default]
+    PlatformRooted,
+    /// Multibody tree rooted at the ground (ground→slider_i prismatic,
+    /// slider_i→link_i revolute, link_1→platform revolute); link_2–platform
+    /// and link_3–platform revolutes close the loops as impulse joints.
+    GroundRooted,
+    /// No multibody: all nine joints are impulse joints.
+    AllImpulse,
+}
+
+/// How the actuators move the sliders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Actuation {
+    /// Each prismatic joint carries a force-based motor (rapier's
+    /// `MotorModel::ForceBased`): a spring of stiffness `k_i` (N/m) and a
+    /// damper `c_i` (N·s/m) about its target position and target velocity.
+    #[default]
+    Spring,
+    /// Ideal actuators: the sliders are kinematic bodies that follow the
+    /// targets exactly (pure kinematics; no actuator force is measured).
+    Kinematic,
+}
+
+/// Masses (kg) and moments of inertia about the centre of mass (kg·m²) of
+/// the moving bodies. An inertia left `None` is derived from the geometry:
+/// link `m·l²/12` (a slender rod, centre of mass at mid-length), platform
+/// `m·r²/2` (a disc of radius r), slider `m·(r/4)²/2` (a small block; its
+/// rotation is locked by the rail, so this only conditions the solver).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MassModel {
+    /// Mass of each slider (kg); its centre of mass is at A_i.
+    pub slider_mass: f64,
+    /// Mass of each link (kg); its centre of mass is at the middle of A_iB_i.
+    pub link_mass: f64,
+    /// Mass of the platform (kg); its centre of mass is at P.
+    pub platform_mass: f64,
+    /// Slider inertia (kg·m²), or derived.
+    pub slider_inertia: Option<f64>,
+    /// Link inertia (kg·m²), or derived.
+    pub link_inertia: Option<f64>,
+    /// Platform inertia (kg·m²), or derived.
+    pub platform_inertia: Option<f64>,
+}
+
+impl Default for MassModel {
+    fn default() -> Self {
+        MassModel {
+            slider_mass: 0.5,
+            link_mass: 0.2,
+            platform_mass: 1.0,
+            slider_inertia: None,
+            link_inertia: None,
+            platform_inertia: None,
+        }
+    }
+}
+
+impl MassModel {
+    /// The three inertias `[slider, link, platform]` (kg·m²) for `design`.
+    pub fn inertias(&self, design: &Design) -> [f64; 3] {
+        let r = design.r();
+        let l = design.l();
+        [
+            self.slider_inertia
+                .unwrap_or(self.slider_mass * (r / 4.0).powi(2) / 2.0),
+            self.link_inertia.unwrap_or(self.link_mass * l * l / 12.0),
+            self.platform_inertia.unwrap_or(self.platform_mass * r * r / 2.0),
+        ]
+    }
+}
+
+/// Everything that defines the simulated mechanism besides its geometry.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSettings {
+    /// Tree / loop-closure split.
+    pub topology: Topology,
+    /// Spring motors or ideal (kinematic) actuators.
+    pub actuation: Actuation,
+    /// Masses and inertias.
+    pub masses: MassModel,
+    /// Actuator stiffnesses k_i (N/m).
+    pub k: [f64; 3],
+    /// Actuator damping c_i (N·s/m).
+    pub c: [f64; 3],
+    /// Time step (s).
+    pub dt: f64,
+    /// Substeps per step (rapier's `num_solver_iterations`).
+    pub substeps: usize,
+    /// Projected Gauss–Seidel iterations per substep
+    /// (rapier's `num_internal_pgs_iterations`).
+    pub pgs_iterations: usize,
+    /// Warm-start the impulse joints from the previous step's impulses
+    /// (rapier's `warmstart_joints`).
+    pub warmstart_joints: bool,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        SimSettings {
+            topology: Topology::PlatformRooted,
+            actuation: Actuation::Spring,
+            masses: MassModel::default(),
+            k: [1.0e4; 3],
+            c: [200.0; 3],
+            dt: 1.0 / 1000.0,
+            substeps: 1,
+            pgs_iterations: 4,
+            warmstart_joints: false,
+        }
+    }
+}
+
+fn bad(field: &'static str, value: impl std::fmt::Display, expected: &str) -> SimError {
+    SimError::BadSettings {
+        field,
+        value: value.to_string(),
+        expected: expected.to_string(),
+    }
+}
+
+impl SimSettings {
+    /// Checks that every number is usable (positive and finite where it must be).
+    pub fn validate(&self) -> Result<(), SimError> {
+        let pos = |field: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(bad(field, v, "a finite value > 0"))
+            }
+        };
+        let non_neg = |field: &'static str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(bad(field, v, "a finite value >= 0"))
+            }
+        };
+        let m = &self.masses;
+        pos("masses.slider_mass", m.slider_mass)?;
+        pos("masses.link_mass", m.link_mass)?;
+        pos("masses.platform_mass", m.platform_mass)?;
+        for (f, v) in [
+            ("masses.slider_inertia", m.slider_inertia),
+            ("masses.link_inertia", m.link_inertia),
+            ("masses.platform_inertia", m.platform_inertia),
+        ] {
+            if let Some(v) = v {
+                pos(f, v)?;
+            }
+        }
+        for i in 0..3 {
+            pos("k", self.k[i])?;
+            non_neg("c", self.c[i])?;
+        }
+        pos("dt", self.dt)?;
+        if self.substeps == 0 {
+            return Err(bad("substeps", 0, "at least 1"));
+        }
+        if self.pgs_iterations == 0 {
+            return Err(bad("pgs_iterations", 0, "at least 1"));
+        }
+        if self.actuation == Actuation::Kinematic && self.topology == Topology::GroundRooted {
+            return Err(bad(
+                "actuation",
+                "kinematic with topology ground_rooted",
+                "topology platform_rooted or all_impulse for kinematic actuators",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The solver substep h = dt / substeps (s).
+    pub fn substep(&self) -> f64 {
+        self.dt / self.substeps as f64
+    }
+}
+
+fn to_glam(v: V2) -> Vector {
+    Vector::new(v.x, v.y)
+}
+
+fn from_glam(v: Vector) -> V2 {
+    V2::new(v.x, v.y)
+}
+
+/// Where the actuator state lives.
+#[derive(Debug, Clone, Copy)]
+enum Actuators {
+    /// Motorised prismatic impulse joints slider_i–ground.
+    Impulse([ImpulseJointHandle; 3]),
+    /// Motorised multibody prismatic joints ground→slider_i; the joint
+    /// coordinate q_i is rho_i minus the build-time `rho0[i]`.
+    Multibody([MultibodyJointHandle; 3]),
+    /// Kinematic sliders.
+    Kinematic,
+}
+
+/// The simulated mechanism: a rapier world holding one 3-PRR.
+///
+/// Frames: everything is in the base frame of `MODEL.md`. Each body is
+/// built with rotation 0, so the platform orientation is `theta0` plus the
+/// platform body's rotation (unwrapped step by step, so it is continuous).
+pub struct Mechanism {
+    world: PhysicsWorld,
+    design: Design,
+    settings: SimSettings,
+    mode: WorkingMode,
+    theta0: f64,
+    /// Platform rotation relative to the build orientation, unwrapped (rad).
+    dtheta: f64,
+    platform: RigidBodyHandle,
+    links: [RigidBodyHandle; 3],
+    sliders: [RigidBodyHandle; 3],
+    actuators: Actuators,
+    /// Body-local anchors: B_i on the platform, B_i on link i (A_i is the
+    /// origin of link i and of slider i).
+    platform_anchor: [V2; 3],
+    link_anchor_b: [V2; 3],
+    rho0: [f64; 3],
+    targets: [f64; 3],
+    target_vels: [f64; 3],
+    wrench: [f64; 3],
+    steps: u64,
+}
+
+impl std::fmt::Debug for Mechanism {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Mechanism")
+            .field("topology", &self.settings.topology)
+            .field("actuation", &self.settings.actuation)
+            .field("mode", &self.mode)
+            .field("steps", &self.steps)
+            .field("pose", &self.pose())
+            .field("rho", &self.rho())
+            .field("targets", &self.targets)
+            .field("wrench", &self.wrench)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Mechanism {
+    /// Builds the mechanism at `pose` in working mode `mode`, at rest, with
+    /// the actuator targets at the inverse-kinematics coordinates.
+    pub fn new(design: &Design, pose: Pose, mode: WorkingMode, settings: &SimSettings) -> Result<Mechanism, SimError> {
+        Mechanism::with_slider_masses(design, pose, mode, settings, [settings.masses.slider_mass; 3])
+    }
+
+    /// [`Mechanism::new`] with one mass per slider (kg), replacing
+    /// `masses.slider_mass` (the slider inertia is derived per slider when
+    /// `masses.slider_inertia` is None).
+    pub(crate) fn with_slider_masses(
+        design: &Design,
+        pose: Pose,
+        mode: WorkingMode,
+        settings: &SimSettings,
+        slider_masses: [f64; 3],
+    ) -> Result<Mechanism, SimError> {
+        settings.validate()?;
+        let q = design.inverse(pose, mode)?;
+        Ok(Mechanism::from_posture(design, &q, settings, slider_masses))
+    }
+
+    fn from_posture(design: &Design, q: &Posture, s: &SimSettings, slider_masses: [f64; 3]) -> Mechanism {
+        let mut world = PhysicsWorld {
+            gravity: Vector::ZERO,
+            integration_parameters: IntegrationParameters {
+                dt: s.dt,
+                num_solver_iterations: s.substeps,
+                num_internal_pgs_iterations: s.pgs_iterations,
+                warmstart_joints: s.warmstart_joints,
+                ..IntegrationParameters::default()
+            },
+            ..PhysicsWorld::default()
+        };
+        let [_, i_link, i_platform] = s.masses.inertias(design);
+        let i_slider: [f64; 3] = std::array::from_fn(|i| {
+            MassModel {
+                slider_mass: slider_masses[i],
+                ..s.masses
+            }
+            .inertias(design)[0]
+        });
+        let m = &s.masses;
+        let p = q.pose.p();
+        let rails = design.rails();
+        let kinematic = s.actuation == Actuation::Kinematic;
+
+        let dynamic = |at: V2, com: V2, mass: f64, inertia: f64| {
+            RigidBodyBuilder::dynamic()
+                .translation(to_glam(at))
+                .additional_mass_properties(MassProperties::new(to_glam(com), mass, inertia))
+                .can_sleep(false)
+                .build()
+        };
+        let ground = world.insert_body(RigidBodyBuilder::fixed().build());
+        let platform = world.insert_body(dynamic(p, V2::zeros(), m.platform_mass, i_platform));
+        let links: [RigidBodyHandle; 3] =
+            std::array::from_fn(|i| world.insert_body(dynamic(q.a[i], q.l[i] * 0.5, m.link_mass, i_link)));
+        let sliders: [RigidBodyHandle; 3] = std::array::from_fn(|i| {
+            if kinematic {
+                world.insert_body(
+                    RigidBodyBuilder::kinematic_position_based()
+                        .translation(to_glam(q.a[i]))
+                        .can_sleep(false)
+                        .build(),
+                )
+            } else {
+                world.insert_body(dynamic(q.a[i], V2::zeros(), slider_masses[i], i_slider[i]))
+            }
+        });
+        let platform_anchor: [V2; 3] = std::array::from_fn(|i| q.b[i] - p);
+        let link_anchor_b = q.l;
+
+        // Revolute at B_i (platform→link_i) and at A_i (link_i→slider_i),
+        // every body at rotation 0 so the joint angles start at 0.
+        let rev_b = |i: usize| -> GenericJoint {
+            RevoluteJointBuilder::new()
+                .local_anchor1(to_glam(platform_anchor[i]))
+                .local_anchor2(to_glam(link_anchor_b[i]))
+                .contacts_enabled(false)
+                .build()
+                .into()
+        };
+        let rev_a = || -> GenericJoint {
+            RevoluteJointBuilder::new()
+                .local_anchor1(Vector::ZERO)
+                .local_anchor2(Vector::ZERO)
+                .contacts_enabled(false)
+                .build()
+                .into()
+        };
+        // Prismatic along rail i: frame1 on the ground at c_i with x along
+        // e_i, frame2 on the slider at A_i with the same world direction. The
+        // joint coordinate is e_i·(A_i - c_i) = rho_i (impulse joint).
+        let prismatic = |i: usize, anchor2: V2| -> GenericJoint {
+            let rot = Rotation::new(rail_angle(i));
+            let mut j: GenericJoint = PrismaticJointBuilder::new(Vector::X)
+                .contacts_enabled(false)
+                .motor_model(MotorModel::ForceBased)
+                .motor_position(q.rho[i], s.k[i], s.c[i])
+                .build()
+                .into();
+            j.local_frame1 = GPose::from_parts(to_glam(rails[i].c), rot);
+            j.local_frame2 = GPose::from_parts(to_glam(anchor2), rot);
+            j
+        };
+
+        let mut rho0 = [0.0; 3];
+        let actuators = match s.topology {
+            Topology::PlatformRooted => {
+                for i in 0..3 {
+                    world
+                        .insert_multibody_joint(platform, links[i], rev_b(i))
+                        .expect("tree joint platform→link");
+                    if kinematic {
+                        world.insert_impulse_joint(links[i], sliders[i], rev_a());
+                    } else {
+                        world
+                            .insert_multibody_joint(links[i], sliders[i], rev_a())
+                            .expect("tree joint link→slider");
+                    }
+                }
+                if kinematic {
+                    Actuators::Kinematic
+                } else {
+                    Actuators::Impulse(std::array::from_fn(|i| {
+                        world.insert_impulse_joint(ground, sliders[i], prismatic(i, V2::zeros()))
+                    }))
+                }
+            }
+            Topology::GroundRooted => {
+                // Multibody coordinates start at 0: put the slider's anchor at
+                // c_i - A_i in its own frame, so q_i = rho_i - rho_i(build).
+                rho0 = q.rho;
+                let mut handles = Vec::with_capacity(3);
+                for i in 0..3 {
+                    let mut pj = prismatic(i, rails[i].c - q.a[i]);
+                    pj.motors[JointAxis::LinX as usize].target_pos = 0.0;
+                    handles.push(
+                        world
+                            .insert_multibody_joint(ground, sliders[i], pj)
+                            .expect("tree joint ground→slider"),
+                    );
+                    world
+                        .insert_multibody_joint(sliders[i], links[i], rev_a())
+                        .expect("tree joint slider→link");
+                }
+                // link_1→platform closes the tree; the other two close loops.
+                let mut r = rev_b(0);
+                r.flip();
+                world
+                    .insert_multibody_joint(links[0], platform, r)
+                    .expect("tree joint link→platform");
+                for (i, &link) in links.iter().enumerate().skip(1) {
+                    world.insert_impulse_joint(platform, link, rev_b(i));
+                }
+                Actuators::Multibody([handles[0], handles[1], handles[2]])
+            }
+            Topology::AllImpulse => {
+                for i in 0..3 {
+                    world.insert_impulse_joint(platform, links[i], rev_b(i));
+                    world.insert_impulse_joint(links[i], sliders[i], rev_a());
+                }
+                if kinematic {
+                    Actuators::Kinematic
+                } else {
+                    Actuators::Impulse(std::array::from_fn(|i| {
+                        world.insert_impulse_joint(ground, sliders[i], prismatic(i, V2::zeros()))
+                    }))
+                }
+            }
+        };
+        // rapier gives every multibody revolute DoF a damping of 0.1 N·m·s;
+        // the mechanism has no joint friction.
+        let mb_handles: Vec<MultibodyJointHandle> = world.multibody_joints.iter().map(|(h, ..)| h).collect();
+        for h in mb_handles {
+            if let Some((mb, _)) = world.multibody_joints.get_mut(h) {
+                mb.damping_mut().fill(0.0);
+            }
+        }
+        Mechanism {
+            world,
+            design: design.clone(),
+            settings: *s,
+            mode: q.mode,
+            theta0: q.pose.theta,
+            dtheta: 0.0,
+            platform,
+            links,
+            sliders,
+            actuators,
+            platform_anchor,
+            link_anchor_b,
+            rho0,
+            targets: q.rho,
+            target_vels: [0.0; 3],
+            wrench: [0.0; 3],
+            steps: 0,
+        }
+    }
+
+    /// The design simulated.
+    pub fn design(&self) -> &Design {
+        &self.design
+    }
+
+    /// The settings the mechanism was built with.
+    pub fn settings(&self) -> &SimSettings {
+        &self.settings
+    }
+
+    /// The working mode the mechanism was assembled in.
+    pub fn mode(&self) -> WorkingMode {
+        self.mode
+    }
+
+    /// Steps taken since the build.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Simulated time since the build (s).
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.settings.dt
+    }
+
+    /// Sets the actuator targets: positions rho (m) and velocities rhodot
+    /// (m/s, the motor's velocity feed-forward). Kinematic sliders move to
+    /// `rho` over the next step.
+    pub fn set_targets(&mut self, rho: [f64; 3], rho_dot: [f64; 3]) {
+        self.targets = rho;
+        self.target_vels = rho_dot;
+        match self.actuators {
+            Actuators::Impulse(h) => {
+                for i in 0..3 {
+                    if let Some(j) = self.world.impulse_joints.get_mut(h[i], true) {
+                        j.data.set_motor(
+                            JointAxis::LinX,
+                            rho[i],
+                            rho_dot[i],
+                            self.settings.k[i],
+                            self.settings.c[i],
+                        );
+                    }
+                }
+            }
+            Actuators::Multibody(h) => {
+                for i in 0..3 {
+                    if let Some((mb, id)) = self.world.multibody_joints.get_mut(h[i])
+                        && let Some(link) = mb.link_mut(id)
+                    {
+                        link.joint.data.set_motor(
+                            JointAxis::LinX,
+                            rho[i] - self.rho0[i],
+                            rho_dot[i],
+                            self.settings.k[i],
+                            self.settings.c[i],
+                        );
+                    }
+                }
+            }
+            Actuators::Kinematic => {
+                for (i, &r) in rho.iter().enumerate() {
+                    let a = self.design.rails()[i].point(r);
+                    if let Some(b) = self.world.bodies.get_mut(self.sliders[i]) {
+                        b.set_next_kinematic_translation(to_glam(a));
+                    }
+                }
+            }
+        }
+    }
+
+    /// The actuator targets (m).
+    pub fn targets(&self) -> [f64; 3] {
+        self.targets
+    }
+
+    /// Sets the external wrench `(F_x, F_y, M_z)` (N, N, N·m) acting on the
+    /// platform at P; it stays until changed.
+    pub fn set_wrench(&mut self, w: [f64; 3]) {
+        self.wrench = w;
+        if let Some(b) = self.world.bodies.get_mut(self.platform) {
+            // rapier accumulates user forces until reset.
+            b.reset_forces(true);
+            b.reset_torques(true);
+            b.add_force(Vector::new(w[0], w[1]), true);
+            b.add_torque(w[2], true);
+        }
+    }
+
+    /// The external wrench on the platform (N, N, N·m).
+    pub fn wrench(&self) -> [f64; 3] {
+        self.wrench
+    }
+
+    /// Advances the simulation by one step of `dt`.
+    pub fn step(&mut self) {
+        let before = self.platform_angle();
+        self.world.step();
+        self.steps += 1;
+        let after = self.platform_angle();
+        self.dtheta += angle_diff(after, before);
+    }
+
+    fn platform_angle(&self) -> f64 {
+        self.world.bodies[self.platform].rotation().angle()
+    }
+
+    fn body_point(&self, h: RigidBodyHandle, local: V2) -> V2 {
+        from_glam(self.world.bodies[h].position().transform_point(to_glam(local)))
+    }
+
+    /// The platform pose (m, m, rad); theta is continuous (not wrapped).
+    pub fn pose(&self) -> Pose {
+        let t = self.world.bodies[self.platform].translation();
+        Pose::new(t.x, t.y, self.theta0 + self.dtheta)
+    }
+
+    /// Platform rotation since the build (rad), unwrapped: more precise than
+    /// `pose().theta - theta0` for small displacements.
+    pub fn rotation_since_build(&self) -> f64 {
+        self.dtheta
+    }
+
+    /// Platform twist `(xdot, ydot, thetadot)` (m/s, m/s, rad/s).
+    pub fn twist(&self) -> [f64; 3] {
+        let b = &self.world.bodies[self.platform];
+        let v = b.linvel();
+        [v.x, v.y, b.angvel()]
+    }
+
+    /// Slider points A_i (m).
+    pub fn slider_points(&self) -> [V2; 3] {
+        std::array::from_fn(|i| self.body_point(self.sliders[i], V2::zeros()))
+    }
+
+    /// Platform points B_i (m).
+    pub fn platform_points(&self) -> [V2; 3] {
+        std::array::from_fn(|i| self.body_point(self.platform, self.platform_anchor[i]))
+    }
+
+    /// Joint coordinates rho_i = e_i·(A_i - c_i) (m).
+    pub fn rho(&self) -> [f64; 3] {
+        let a = self.slider_points();
+        let rails = self.design.rails();
+        std::array::from_fn(|i| rails[i].e.dot(&(a[i] - rails[i].c)))
+    }
+
+    /// Joint rates (m/s): slider velocities along e_i.
+    pub fn rho_dot(&self) -> [f64; 3] {
+        let rails = self.design.rails();
+        std::array::from_fn(|i| rails[i].e.dot(&from_glam(self.world.bodies[self.sliders[i]].linvel())))
+    }
+
+    /// Actuator forces f_i (N): the force each actuator applies to its
+    /// slider along +e_i (`MODEL.md`; `f = -K⁻ᵀ·w` at equilibrium).
+    ///
+    /// Impulse-joint motors: rapier keeps the last substep's motor impulse
+    /// along the joint axis; the force on the slider along +e_i is
+    /// `-impulse / h` with `h = dt / substeps` (sign and scale checked
+    /// against `f = -K⁻ᵀ·w` and against the motor law in `tests/sim.rs`).
+    /// While the targets move with more than one substep, this is the last
+    /// substep's force, which includes a lag term (module docs). Multibody
+    /// motors do not write their impulse back; their force is the motor law
+    /// `k·(target - rho) + c·(target_vel - rhodot)`. Kinematic sliders: NaN.
+    pub fn actuator_forces(&self) -> [f64; 3] {
+        match self.actuators {
+            Actuators::Impulse(h) => {
+                let sub = self.settings.substep();
+                std::array::from_fn(|i| {
+                    self.world
+                        .impulse_joints
+                        .get(h[i])
+                        .map_or(f64::NAN, |j| -j.data.motors[JointAxis::LinX as usize].impulse / sub)
+                })
+            }
+            Actuators::Multibody(_) => self.motor_law_forces(),
+            Actuators::Kinematic => [f64::NAN; 3],
+        }
+    }
+
+    /// The motor law `k·(target - rho) + c·(target_vel - rhodot)` (N) at the
+    /// current state: equal to [`Mechanism::actuator_forces`] at equilibrium.
+    pub fn motor_law_forces(&self) -> [f64; 3] {
+        let rho = self.rho();
+        let rd = self.rho_dot();
+        let s = &self.settings;
+        std::array::from_fn(|i| s.k[i] * (self.targets[i] - rho[i]) + s.c[i] * (self.target_vels[i] - rd[i]))
+    }
+
+    /// The largest violation (m) of the closure constraints: for each leg,
+    /// `| |B_i - A_i| - l |` (B_i on the platform, A_i on the slider), the
+    /// rail distance `|n_i·(A_i - c_i)|`, and the gaps of the two revolute
+    /// joints (platform–link at B_i, link–slider at A_i). NaN if any body
+    /// state is not finite.
+    pub fn constraint_violation(&self) -> f64 {
+        let a = self.slider_points();
+        let b = self.platform_points();
+        let rails = self.design.rails();
+        let l = self.design.l();
+        let mut worst: f64 = 0.0;
+        for i in 0..3 {
+            let lb = self.body_point(self.links[i], self.link_anchor_b[i]);
+            let la = self.body_point(self.links[i], V2::zeros());
+            let terms = [
+                ((b[i] - a[i]).norm() - l).abs(),
+                rails[i].n.dot(&(a[i] - rails[i].c)).abs(),
+                (lb - b[i]).norm(),
+                (la - a[i]).norm(),
+            ];
+            for t in terms {
+                if !t.is_finite() {
+                    return f64::NAN;
+                }
+                worst = worst.max(t);
+            }
+        }
+        worst
+    }
+
+    /// True when every body's position and velocity is finite.
+    pub fn is_finite(&self) -> bool {
+        self.world.bodies.iter().all(|(_, b)| {
+            let p = b.position();
+            p.translation.is_finite() && p.rotation.is_finite() && b.linvel().is_finite() && b.angvel().is_finite()
+        })
+    }
+}

@@ -1,0 +1,594 @@
+//! Static probes: the compliance, the force transmission and the kinematic
+//! Jacobian of the simulated mechanism at one pose, measured by loading it
+//! and letting it settle, compared with the analytic statics (`MODEL.md`,
+//! "Statics").
+//!
+//! A probe runs twelve settles from the assembled rest state, each in a
+//! fresh world: the wrench `±w_j·e_j` on the platform (j = F_x, F_y, M_z)
+//! with the actuator targets at the inverse-kinematics coordinates, and
+//! (optionally) the actuator targets moved by `±ε_j` with no load. Central
+//! differences of the settled states give the columns of
+//! `C_sim = ∂x/∂w`, `F_sim = ∂f/∂w` and `J_sim = ∂x/∂rho`; the second-order
+//! terms cancel, the third-order ones are `O(amplitude²)`.
+//!
+//! **Load scaling.** `w_j = δ / |T·C·e_j|` and `ε_j = δ / |T·J·e_j|` with the
+//! analytic C and J, `T = diag(1, 1, L)` and `δ = amplitude·design.scale()`:
+//! every load moves the platform by δ in the normalised displacement
+//! `(dx, dy, L·dθ)`, however close the pose is to a singularity. The
+//! actuator steps are capped at δ (`ε_j = δ / max(|T·J·e_j|, 1)`): near a
+//! serial singularity of leg i the platform barely responds to rho_i, and an
+//! uncapped step would leave the linear regime.
+//!
+//! **Equilibrium criterion.** After each step the residual
+//! `r = dt·max(|v|∞, |v - v_prev|∞) / δ` is formed from the normalised
+//! platform twist `v = (ẋ, ẏ, L·θ̇)` together with the slider rates ρ̇_i:
+//! the displacement the mechanism made in the last step and the change of
+//! that displacement, both relative to the probe displacement. A settle has
+//! converged when `r <= tolerance` for `calm_steps` consecutive steps. With
+//! the default quasi-static settings (omega·dt = 3) the implicit step shrinks
+//! the state error ~3× per step (`1/sqrt(1 + (omega·dt)²)`), so the error
+//! left is below `r/2`; a slow creep (contraction factor q near 1) leaves up
+//! to `r·q/(1-q)`, which is why the criterion is relative to δ and must hold
+//! over several consecutive steps. A settle that exhausts
+//! `max_steps` reports `converged = false` with its last residual.
+
+use super::SimError;
+use super::model::{Actuation, MassModel, Mechanism, SimSettings};
+use crate::conditioning::kappa;
+use crate::design::Design;
+use crate::geometry::Pose;
+use crate::jacobian::{Jacobians, SINGULAR_KAPPA};
+use crate::mode::WorkingMode;
+use crate::statics::{Statics, actuator_forces, normalised_stiffness};
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Which masses the probe simulates with. The static equilibrium does not
+/// depend on the masses; they only decide how fast the mechanism settles.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProbeMasses {
+    /// Slider i of mass `k_i / omega²` (kg) and every other body
+    /// `light_ratio` times the mean slider mass. The Cartesian mass matrix is
+    /// then `Kᵀ·diag(m)·K + O(light_ratio) = K_x / omega² + ...`: every mode
+    /// has the angular frequency `omega` (rad/s) whatever the conditioning of
+    /// the pose, so one time step suits every pose.
+    QuasiStatic {
+        /// Common modal angular frequency (rad/s).
+        omega: f64,
+        /// Mass of the platform and of each link relative to the mean slider mass.
+        light_ratio: f64,
+    },
+    /// The masses of `ProbeSettings::sim` as given.
+    Model,
+}
+
+/// How a probe is run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeSettings {
+    /// The simulated mechanism: topology, actuator stiffness `k` and damping
+    /// `c`, time step, substeps, PGS iterations (and masses, with
+    /// [`ProbeMasses::Model`]). `actuation` must be `spring`.
+    pub sim: SimSettings,
+    /// Mass model used for the probe.
+    pub masses: ProbeMasses,
+    /// Probe displacement relative to `design.scale()`.
+    pub amplitude: f64,
+    /// Equilibrium residual threshold (relative to the probe displacement).
+    pub tolerance: f64,
+    /// Consecutive steps the residual must stay below `tolerance`.
+    pub calm_steps: usize,
+    /// Step limit of one settle.
+    pub max_steps: usize,
+    /// Also measure the kinematic Jacobian (six more settles).
+    pub jacobian: bool,
+    /// A constraint violation above `divergence·design.scale()` (m), or a
+    /// displacement above `1/amplitude` times the probe displacement, stops
+    /// a settle as diverged.
+    pub divergence: f64,
+}
+
+impl Default for ProbeSettings {
+    /// Quasi-static masses at omega = 30 rad/s with light_ratio 1e-6,
+    /// dt = 0.1 s (omega·dt = 3), 1 substep, 32 PGS iterations, no motor
+    /// damping (the implicit step damps), amplitude 1e-6, tolerance 1e-7
+    /// over 3 steps, 2000 steps max per settle.
+    fn default() -> Self {
+        ProbeSettings {
+            sim: SimSettings {
+                dt: 0.1,
+                substeps: 1,
+                pgs_iterations: 32,
+                c: [0.0; 3],
+                ..SimSettings::default()
+            },
+            masses: ProbeMasses::QuasiStatic {
+                omega: 30.0,
+                light_ratio: 1e-6,
+            },
+            amplitude: 1e-6,
+            tolerance: 1e-7,
+            calm_steps: 3,
+            max_steps: 2000,
+            jacobian: true,
+            divergence: 1e-3,
+        }
+    }
+}
+
+impl ProbeSettings {
+    /// The settings actually simulated (masses resolved).
+    pub fn resolved(&self) -> SimSettings {
+        let mut s = self.sim;
+        if let ProbeMasses::QuasiStatic { omega, light_ratio } = self.masses {
+            let w2 = omega * omega;
+            let mean = s.k.iter().sum::<f64>() / 3.0 / w2;
+            let light = light_ratio * mean;
+            s.masses = MassModel {
+                slider_mass: mean,
+                link_mass: light,
+                platform_mass: light,
+                slider_inertia: None,
+                link_inertia: None,
+                platform_inertia: None,
+            };
+        }
+        s
+    }
+
+    fn per_slider_masses(&self) -> Option<[f64; 3]> {
+        match self.masses {
+            ProbeMasses::QuasiStatic { omega, .. } => Some(self.sim.k.map(|k| k / (omega * omega))),
+            ProbeMasses::Model => None,
+        }
+    }
+
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |field: &'static str, value: String, expected: &str| SimError::BadSettings {
+            field,
+            value,
+            expected: expected.into(),
+        };
+        self.resolved().validate()?;
+        if self.sim.actuation != Actuation::Spring {
+            return Err(bad(
+                "probe.sim.actuation",
+                "kinematic".into(),
+                "spring (a probe measures the actuator springs)",
+            ));
+        }
+        if let ProbeMasses::QuasiStatic { omega, light_ratio } = self.masses
+            && !(omega.is_finite() && omega > 0.0 && light_ratio.is_finite() && light_ratio > 0.0)
+        {
+            return Err(bad(
+                "probe.masses",
+                format!("omega = {omega}, light_ratio = {light_ratio}"),
+                "finite omega > 0 (rad/s) and light_ratio > 0",
+            ));
+        }
+        for (field, v) in [
+            ("probe.amplitude", self.amplitude),
+            ("probe.tolerance", self.tolerance),
+            ("probe.divergence", self.divergence),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(field, v.to_string(), "a finite value > 0"));
+            }
+        }
+        if self.calm_steps == 0 || self.max_steps == 0 {
+            return Err(bad(
+                "probe.calm_steps / probe.max_steps",
+                format!("{} / {}", self.calm_steps, self.max_steps),
+                "at least 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Outcome of a probe.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProbeStatus {
+    /// Every settle met the equilibrium criterion.
+    Converged,
+    /// Some settle ran out of steps (see `residual`).
+    NotConverged,
+    /// Some settle blew up (non-finite state, exploding constraint violation
+    /// or displacement); see `message`.
+    Diverged,
+    /// The pose cannot be assembled in the working mode.
+    Unreachable,
+    /// The analytic compliance does not exist (serial or parallel
+    /// singularity, kappa(Kbar) <= 1e-9): nothing to scale the loads with.
+    Singular,
+    /// The settings were refused.
+    InvalidSettings,
+}
+
+/// Wall-clock cost of a probe (not reproducible; excluded from the
+/// bit-identity guarantees).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ProbeTiming {
+    /// Whole probe, building the worlds included (s).
+    pub wall_s: f64,
+}
+
+/// A 3×3 matrix as rows.
+pub type Rows = [[f64; 3]; 3];
+
+fn rows(m: &Matrix3<f64>) -> Rows {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+}
+
+fn rel_err(sim: &Matrix3<f64>, an: &Matrix3<f64>) -> f64 {
+    (sim - an).norm() / an.norm()
+}
+
+/// Everything one probe measured, next to the analytic values.
+///
+/// Matrices are rows; columns are indexed by the load direction
+/// (F_x, F_y, M_z) or by the actuator (rho_1..3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProbeResult {
+    /// The pose probed.
+    pub pose: Pose,
+    /// Its working mode.
+    pub mode: WorkingMode,
+    /// Outcome.
+    pub status: ProbeStatus,
+    /// `status == Converged`.
+    pub converged: bool,
+    /// What went wrong, if anything.
+    pub message: Option<String>,
+    /// Analytic kappa(Kbar) of the pose.
+    pub kappa_k: Option<f64>,
+    /// Analytic `sqrt(kappa(Kbar_x))` (equals kappa(Kbar) when the k_i are equal).
+    pub kappa_kx_sqrt: Option<f64>,
+    /// Simulated `sqrt(kappa(T⁻¹·K_x,sim·T⁻¹))`, `K_x,sim = C_sim⁻¹`.
+    pub kappa_k_sim: Option<f64>,
+    /// `|kappa_k_sim - kappa_kx_sqrt|`.
+    pub kappa_k_abs_err: Option<f64>,
+    /// Simulated compliance (m/N, m/(N·m), rad/N, rad/(N·m)).
+    pub compliance_sim: Option<Rows>,
+    /// Analytic compliance `J·diag(1/k)·Jᵀ`.
+    pub compliance: Option<Rows>,
+    /// `|C_sim - C|_F / |C|_F`.
+    pub compliance_rel_err: Option<f64>,
+    /// Simulated actuator forces per unit wrench (N/N, N/(N·m)).
+    pub forces_sim: Option<Rows>,
+    /// Analytic `-K⁻ᵀ`.
+    pub forces: Option<Rows>,
+    /// `|F_sim - F|_F / |F|_F`.
+    pub forces_rel_err: Option<f64>,
+    /// Simulated `∂(x, y, theta)/∂rho` (1, 1, rad/m).
+    pub jacobian_sim: Option<Rows>,
+    /// Analytic `J = K⁻¹`.
+    pub jacobian: Option<Rows>,
+    /// `|J_sim - J|_F / |J|_F`.
+    pub jacobian_rel_err: Option<f64>,
+    /// Probe wrench magnitudes `w_j` (N, N, N·m).
+    pub loads: Option<[f64; 3]>,
+    /// Probe actuator displacements `ε_j` (m).
+    pub rho_steps: Option<[f64; 3]>,
+    /// Steps of all settles.
+    pub steps: u64,
+    /// Steps of the slowest settle.
+    pub steps_max: u64,
+    /// Largest final equilibrium residual over the settles (relative to δ).
+    pub residual: f64,
+    /// Largest constraint violation seen in any settle (m).
+    pub peak_constraint_violation: f64,
+    /// Wall time.
+    pub timing: ProbeTiming,
+}
+
+impl ProbeResult {
+    fn flagged(pose: Pose, mode: WorkingMode, status: ProbeStatus, message: String) -> ProbeResult {
+        ProbeResult {
+            pose,
+            mode,
+            status,
+            converged: false,
+            message: Some(message),
+            kappa_k: None,
+            kappa_kx_sqrt: None,
+            kappa_k_sim: None,
+            kappa_k_abs_err: None,
+            compliance_sim: None,
+            compliance: None,
+            compliance_rel_err: None,
+            forces_sim: None,
+            forces: None,
+            forces_rel_err: None,
+            jacobian_sim: None,
+            jacobian: None,
+            jacobian_rel_err: None,
+            loads: None,
+            rho_steps: None,
+            steps: 0,
+            steps_max: 0,
+            residual: f64::NAN,
+            peak_constraint_violation: f64::NAN,
+            timing: ProbeTiming::default(),
+        }
+    }
+}
+
+/// One settle's outcome.
+#[derive(Debug, Clone, Copy)]
+struct Settled {
+    /// `(dx, dy, dtheta)` from the rest pose (m, m, rad).
+    displacement: Vector3<f64>,
+    /// Actuator forces (N).
+    forces: Vector3<f64>,
+    steps: u64,
+    converged: bool,
+    residual: f64,
+    peak_violation: f64,
+    diverged: Option<&'static str>,
+}
+
+fn state_rates(m: &Mechanism, char_len: f64) -> [f64; 6] {
+    let t = m.twist();
+    let r = m.rho_dot();
+    [t[0], t[1], char_len * t[2], r[0], r[1], r[2]]
+}
+
+/// Steps `m` until the equilibrium criterion holds (see the module docs).
+fn settle(m: &mut Mechanism, rest: Pose, delta: f64, ps: &ProbeSettings) -> Settled {
+    let design = m.design().clone();
+    let cl = design.char_len();
+    let dt = m.settings().dt;
+    let limit_violation = ps.divergence * design.scale();
+    let limit_disp = delta / ps.amplitude;
+    let mut prev = state_rates(m, cl);
+    let mut calm = 0;
+    let mut residual = f64::INFINITY;
+    let mut peak: f64 = 0.0;
+    let mut diverged = None;
+    let mut converged = false;
+    for _ in 0..ps.max_steps {
+        m.step();
+        let v = state_rates(m, cl);
+        let viol = m.constraint_violation();
+        let mut vmax: f64 = 0.0;
+        let mut amax: f64 = 0.0;
+        for i in 0..6 {
+            vmax = vmax.max(v[i].abs());
+            amax = amax.max((v[i] - prev[i]).abs());
+        }
+        prev = v;
+        residual = dt * vmax.max(amax) / delta;
+        if !viol.is_finite() || !residual.is_finite() || !m.is_finite() {
+            diverged = Some("the state became non-finite");
+            break;
+        }
+        peak = peak.max(viol);
+        if viol > limit_violation {
+            diverged = Some("the constraint violation exploded");
+            break;
+        }
+        let p = m.pose();
+        let disp = ((p.x - rest.x).powi(2) + (p.y - rest.y).powi(2) + (cl * m.rotation_since_build()).powi(2)).sqrt();
+        if disp > limit_disp {
+            diverged = Some("the displacement exploded");
+            break;
+        }
+        if residual <= ps.tolerance {
+            calm += 1;
+            if calm >= ps.calm_steps {
+                converged = true;
+                break;
+            }
+        } else {
+            calm = 0;
+        }
+    }
+    let p = m.pose();
+    Settled {
+        displacement: Vector3::new(p.x - rest.x, p.y - rest.y, m.rotation_since_build()),
+        forces: Vector3::from(m.actuator_forces()),
+        steps: m.steps(),
+        converged,
+        residual,
+        peak_violation: peak,
+        diverged,
+    }
+}
+
+/// Probes the static response of the simulated mechanism at `pose` in
+/// `mode` (see the module docs). Never panics: unreachable and singular
+/// poses, refused settings, diverging or unsettled probes come back
+/// flagged with a message.
+pub fn probe(design: &Design, pose: Pose, mode: WorkingMode, settings: &ProbeSettings) -> ProbeResult {
+    let start = Instant::now();
+    let mut r = probe_inner(design, pose, mode, settings);
+    r.timing.wall_s = start.elapsed().as_secs_f64();
+    r
+}
+
+fn probe_inner(design: &Design, pose: Pose, mode: WorkingMode, ps: &ProbeSettings) -> ProbeResult {
+    if let Err(e) = ps.validate() {
+        return ProbeResult::flagged(pose, mode, ProbeStatus::InvalidSettings, e.to_string());
+    }
+    let q = match design.inverse(pose, mode) {
+        Ok(q) => q,
+        Err(e) => return ProbeResult::flagged(pose, mode, ProbeStatus::Unreachable, format!("pose unreachable: {e}")),
+    };
+    let jac = Jacobians::new(&q, design.char_len());
+    let kappa_k = jac.kappa_k();
+    let k = ps.sim.k;
+    let analytic = Statics::new(&jac, k).zip(jac.j_matrix());
+    let (statics, j_an) = match analytic {
+        Some(a) if kappa_k > SINGULAR_KAPPA && a.0.compliance.iter().all(|v| v.is_finite()) => a,
+        _ => {
+            let mut r = ProbeResult::flagged(
+                pose,
+                mode,
+                ProbeStatus::Singular,
+                format!(
+                    "singular pose: kappa(Kbar) = {kappa_k:.3e}, kappa(Abar) = {:.3e}, kappa(B) = {:.3e}; \
+                     no finite analytic compliance to scale the probe loads with",
+                    jac.kappa_a(),
+                    jac.kappa_b()
+                ),
+            );
+            r.kappa_k = Some(kappa_k);
+            return r;
+        }
+    };
+    let c_an = statics.compliance;
+    let mut f_an = Matrix3::zeros();
+    for j in 0..3 {
+        let mut w = Vector3::zeros();
+        w[j] = 1.0;
+        match actuator_forces(&jac, w) {
+            Some(f) => f_an.set_column(j, &f),
+            None => {
+                return ProbeResult::flagged(
+                    pose,
+                    mode,
+                    ProbeStatus::Singular,
+                    "singular pose: A is not invertible".into(),
+                );
+            }
+        }
+    }
+    let t = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, design.char_len()));
+    let delta = ps.amplitude * design.scale();
+    let loads: [f64; 3] = std::array::from_fn(|j| delta / (t * c_an.column(j)).norm());
+    // At most δ of actuator motion: near a serial singularity of leg i,
+    // `|T·J·e_i|` -> 0 and δ/|T·J·e_i| would leave the linear regime.
+    let rho_steps: [f64; 3] = std::array::from_fn(|j| delta / (t * j_an.column(j)).norm().max(1.0));
+
+    let sim = ps.resolved();
+    let slider_masses = ps.per_slider_masses();
+    let build = || -> Result<Mechanism, SimError> {
+        let ms = slider_masses.unwrap_or([sim.masses.slider_mass; 3]);
+        Mechanism::with_slider_masses(design, pose, mode, &sim, ms)
+    };
+
+    let mut runs: Vec<Settled> = Vec::with_capacity(12);
+    let n_kinds = if ps.jacobian { 2 } else { 1 };
+    for kind in 0..n_kinds {
+        for j in 0..3 {
+            for sign in [1.0, -1.0] {
+                let mut m = match build() {
+                    Ok(m) => m,
+                    Err(e) => return ProbeResult::flagged(pose, mode, ProbeStatus::InvalidSettings, e.to_string()),
+                };
+                if kind == 0 {
+                    let mut w = [0.0; 3];
+                    w[j] = sign * loads[j];
+                    m.set_wrench(w);
+                } else {
+                    let mut rho = q.rho;
+                    rho[j] += sign * rho_steps[j];
+                    m.set_targets(rho, [0.0; 3]);
+                }
+                runs.push(settle(&mut m, pose, delta, ps));
+            }
+        }
+    }
+
+    let column = |run: usize, scale: f64, pick: fn(&Settled) -> Vector3<f64>| -> Vector3<f64> {
+        (pick(&runs[run]) - pick(&runs[run + 1])) / (2.0 * scale)
+    };
+    let mut c_sim = Matrix3::zeros();
+    let mut f_sim = Matrix3::zeros();
+    for (j, &w) in loads.iter().enumerate() {
+        c_sim.set_column(j, &column(2 * j, w, |s| s.displacement));
+        f_sim.set_column(j, &column(2 * j, w, |s| s.forces));
+    }
+    let j_sim = ps.jacobian.then(|| {
+        let mut m = Matrix3::zeros();
+        for (j, &e) in rho_steps.iter().enumerate() {
+            m.set_column(j, &column(6 + 2 * j, e, |s| s.displacement));
+        }
+        m
+    });
+
+    let steps = runs.iter().map(|s| s.steps).sum();
+    let steps_max = runs.iter().map(|s| s.steps).max().unwrap_or(0);
+    let residual = runs.iter().map(|s| s.residual).fold(0.0, f64::max);
+    let peak = runs.iter().map(|s| s.peak_violation).fold(0.0, f64::max);
+    let diverged = runs.iter().find_map(|s| s.diverged);
+    let all_converged = runs.iter().all(|s| s.converged);
+    let (status, message) = match diverged {
+        Some(why) => (
+            ProbeStatus::Diverged,
+            Some(format!(
+                "a settle diverged: {why} (peak constraint violation {peak:.3e} m)"
+            )),
+        ),
+        None if !all_converged => (
+            ProbeStatus::NotConverged,
+            Some(format!(
+                "not settled within {} steps: residual {residual:.3e} > tolerance {:.1e}",
+                ps.max_steps, ps.tolerance
+            )),
+        ),
+        None => (ProbeStatus::Converged, None),
+    };
+
+    let kappa_kx_sqrt = kappa(&normalised_stiffness(&statics.stiffness, design.char_len())).sqrt();
+    // kappa(T⁻¹ K_x T⁻¹) = kappa((T⁻¹ K_x T⁻¹)⁻¹) = kappa(T C T).
+    let kappa_k_sim = kappa(&(t * c_sim * t)).sqrt();
+    let finite = |m: &Matrix3<f64>| m.iter().all(|v| v.is_finite());
+    let ok = diverged.is_none() && finite(&c_sim) && finite(&f_sim);
+    ProbeResult {
+        pose,
+        mode,
+        status,
+        converged: status == ProbeStatus::Converged,
+        message,
+        kappa_k: Some(kappa_k),
+        kappa_kx_sqrt: Some(kappa_kx_sqrt),
+        kappa_k_sim: ok.then_some(kappa_k_sim),
+        kappa_k_abs_err: ok.then_some((kappa_k_sim - kappa_kx_sqrt).abs()),
+        compliance_sim: ok.then(|| rows(&c_sim)),
+        compliance: Some(rows(&c_an)),
+        compliance_rel_err: ok.then(|| rel_err(&c_sim, &c_an)),
+        forces_sim: ok.then(|| rows(&f_sim)),
+        forces: Some(rows(&f_an)),
+        forces_rel_err: ok.then(|| rel_err(&f_sim, &f_an)),
+        jacobian_sim: j_sim.filter(|m| ok && finite(m)).map(|m| rows(&m)),
+        jacobian: Some(rows(&j_an)),
+        jacobian_rel_err: j_sim.filter(|m| ok && finite(m)).map(|m| rel_err(&m, &j_an)),
+        loads: Some(loads),
+        rho_steps: Some(rho_steps),
+        steps,
+        steps_max,
+        residual,
+        peak_constraint_violation: peak,
+        timing: ProbeTiming::default(),
+    }
+}
+
+/// [`probe`] at every `(pose, mode)`, in parallel with rayon (one world per
+/// settle, nothing shared), in input order. `threads` = None uses rayon's
+/// current pool; `Some(n)` a pool of n threads. The results (all but
+/// `timing`) are the same bits whatever the number of threads: each probe
+/// is a deterministic single-threaded computation.
+pub fn probe_batch(
+    design: &Design,
+    poses: &[(Pose, WorkingMode)],
+    settings: &ProbeSettings,
+    threads: Option<usize>,
+) -> Vec<ProbeResult> {
+    let run = || {
+        poses
+            .par_iter()
+            .map(|&(pose, mode)| probe(design, pose, mode, settings))
+            .collect()
+    };
+    match threads.map(|n| rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build()) {
+        Some(Ok(pool)) => pool.install(run),
+        _ => run(),
+    }
+}

@@ -1,0 +1,473 @@
+//! Driving the simulated mechanism along a Cartesian path.
+//!
+//! A [`Path`] (straight segment, circular arc, or waypoints) is timed by a
+//! rest-to-rest motion law with a cruise `speed` (m/s, along the normalised
+//! path length `ds² = dx² + dy² + (L·dθ)²`) and cosine velocity ramps of
+//! `ramp_time` seconds (peak acceleration `π·speed / (2·ramp_time)`).
+//! Waypoint paths stop at every waypoint (a corner cannot be turned at
+//! speed). The commanded pose is converted to actuator targets by the inverse
+//! kinematics in the chosen working mode, with the velocity feed-forward
+//! `rhodot = K·ẋ_d` (`K = B⁻¹·A`).
+//!
+//! **When targets are sampled.** rapier applies a motor target unchanged to
+//! every substep of a step, and its motor row compares the target with the
+//! joint position at the *start* of the substep (`rhs = (q - q_target)·erp/h
+//! - v_target`, q not yet integrated). The substeps of step n start at
+//! `t_n + (k-1)·h`, k = 1..N, h = dt/N, so the targets of step n are sampled
+//! at the mean of those instants, `t_n + (N-1)/(2N)·dt`: the start of the
+//! step for one substep, 3/8 of it for four. Measured on a 0.5 m segment
+//! cruising at 0.1 m/s (`tests/sim.rs`): sampling at `t_n` with one substep at
+//! 1 kHz leaves 1.5e-7 m of cruise error, at `t_n + dt/2` 5.0e-5 m, at
+//! `t_{n+1}` 1.0e-4 m (= v·dt). With N > 1 the last substep's motor impulse,
+//! which is what rapier reports, carries a lag force `k·v·dt·(N-1)/(2N)` while
+//! moving (1.4 N at 240 Hz × 4 substeps, 0.1 m/s, k = 1e4 N/m), so
+//! trajectories default to one substep per step. Kinematic sliders reach
+//! their target exactly at the end of the step and are sampled at `t_{n+1}`.
+//!
+//! The whole path is checked before the first step: a commanded pose that
+//! cannot be assembled, or whose feed-forward rate is not finite (a serial
+//! singularity on the path), is an error naming the time and the pose.
+//! While running, a non-finite state or a constraint violation above
+//! `divergence·design.scale()` stops the run with a `Diverged` status and the
+//! rows recorded so far.
+
+use super::SimError;
+use super::model::{Actuation, Mechanism, SimSettings};
+use crate::design::Design;
+use crate::geometry::Pose;
+use crate::jacobian::Jacobians;
+use crate::mode::WorkingMode;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// A Cartesian path of the platform (m, m, rad).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Path {
+    /// Straight line in (x, y, theta) from one pose to another.
+    Segment {
+        /// Start pose.
+        from: Pose,
+        /// End pose.
+        to: Pose,
+    },
+    /// Circular arc of P at constant orientation:
+    /// `P(φ) = centre + radius·(cos φ, sin φ)`, φ from `start` to `start + sweep`.
+    Circle {
+        /// Centre (m).
+        centre: [f64; 2],
+        /// Radius (m), > 0.
+        radius: f64,
+        /// Start angle φ0 (rad).
+        start: f64,
+        /// Signed swept angle (rad); positive is counter-clockwise.
+        sweep: f64,
+        /// Platform orientation (rad), constant along the arc.
+        theta: f64,
+    },
+    /// Straight segments through the poses, stopping at each one.
+    Waypoints {
+        /// At least two poses.
+        poses: Vec<Pose>,
+    },
+}
+
+/// How a path is driven.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectorySettings {
+    /// The simulated mechanism.
+    pub sim: SimSettings,
+    /// Cruise speed along the normalised path (m/s).
+    pub speed: f64,
+    /// Duration of each velocity ramp (s).
+    pub ramp_time: f64,
+    /// Time held at the end of the path, targets fixed (s).
+    pub hold: f64,
+    /// Record every n-th step (the last step is always recorded).
+    pub record_every: usize,
+    /// A constraint violation above `divergence·design.scale()` (m) stops
+    /// the run as diverged.
+    pub divergence: f64,
+}
+
+impl Default for TrajectorySettings {
+    /// Default mechanism, 0.1 m/s, 0.5 s ramps (peak 0.31 m/s²), no hold,
+    /// every step recorded.
+    fn default() -> Self {
+        TrajectorySettings {
+            sim: SimSettings::default(),
+            speed: 0.1,
+            ramp_time: 0.5,
+            hold: 0.0,
+            record_every: 1,
+            divergence: 1e-3,
+        }
+    }
+}
+
+/// One recorded step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrajectoryRow {
+    /// Time at the end of the step (s).
+    pub t: f64,
+    /// Simulated platform pose (m, m, rad; theta continuous).
+    pub pose: Pose,
+    /// Commanded pose at `t`.
+    pub commanded: Pose,
+    /// Joint coordinates rho_1..3 (m).
+    pub rho: [f64; 3],
+    /// Actuator forces f_1..3 (N); NaN with kinematic actuators.
+    pub forces: [f64; 3],
+    /// Largest closure-constraint violation (m), see
+    /// [`Mechanism::constraint_violation`].
+    pub constraint_violation: f64,
+    /// `|(dx, dy, L·dθ)|` between simulated and commanded pose (m).
+    pub tracking_error: f64,
+}
+
+/// Outcome of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrajectoryStatus {
+    /// The whole path (and the hold) was simulated.
+    Completed,
+    /// The run was stopped; see `message`.
+    Diverged,
+}
+
+/// A simulated run along a path.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory {
+    /// Outcome.
+    pub status: TrajectoryStatus,
+    /// Why the run stopped early, if it did.
+    pub message: Option<String>,
+    /// Recorded steps.
+    pub rows: Vec<TrajectoryRow>,
+    /// Steps simulated.
+    pub steps: u64,
+    /// Path duration without the hold (s).
+    pub duration: f64,
+    /// Largest tracking error over every simulated step (m).
+    pub max_tracking_error: f64,
+    /// Largest constraint violation over every simulated step (m).
+    pub max_constraint_violation: f64,
+}
+
+/// Most steps one run may take (a refused run says so).
+const MAX_STEPS: u64 = 1_000_000_000;
+/// Most rows one run may record.
+const MAX_ROWS: u64 = 10_000_000;
+
+/// One rest-to-rest piece: a straight segment or an arc.
+#[derive(Debug, Clone, Copy)]
+enum Piece {
+    Line {
+        from: Pose,
+        to: Pose,
+    },
+    Arc {
+        centre: [f64; 2],
+        radius: f64,
+        start: f64,
+        sweep: f64,
+        theta: f64,
+    },
+}
+
+impl Piece {
+    /// Normalised length (m).
+    fn length(&self, cl: f64) -> f64 {
+        match *self {
+            Piece::Line { from, to } => {
+                ((to.x - from.x).powi(2) + (to.y - from.y).powi(2) + (cl * (to.theta - from.theta)).powi(2)).sqrt()
+            }
+            Piece::Arc { radius, sweep, .. } => radius * sweep.abs(),
+        }
+    }
+
+    /// Pose and d(pose)/du at the fraction u in [0, 1] of the piece.
+    fn at(&self, u: f64) -> (Pose, Vector3<f64>) {
+        match *self {
+            Piece::Line { from, to } => {
+                let d = Vector3::new(to.x - from.x, to.y - from.y, to.theta - from.theta);
+                (Pose::new(from.x + u * d.x, from.y + u * d.y, from.theta + u * d.z), d)
+            }
+            Piece::Arc {
+                centre,
+                radius,
+                start,
+                sweep,
+                theta,
+            } => {
+                let (s, c) = (start + u * sweep).sin_cos();
+                (
+                    Pose::new(centre[0] + radius * c, centre[1] + radius * s, theta),
+                    Vector3::new(-radius * s * sweep, radius * c * sweep, 0.0),
+                )
+            }
+        }
+    }
+}
+
+/// A timed piece: starts at `t0`, cruise speed `v`, ramps of `tr`.
+#[derive(Debug, Clone, Copy)]
+struct Timed {
+    piece: Piece,
+    t0: f64,
+    length: f64,
+    v: f64,
+    tr: f64,
+    duration: f64,
+}
+
+impl Timed {
+    fn new(piece: Piece, t0: f64, cl: f64, speed: f64, ramp: f64) -> Timed {
+        let length = piece.length(cl);
+        // Each ramp covers v·tr/2; without room to cruise, slow down.
+        let v = speed.min(length / ramp);
+        let duration = if length == 0.0 { 0.0 } else { length / v + ramp };
+        Timed {
+            piece,
+            t0,
+            length,
+            v,
+            tr: ramp,
+            duration,
+        }
+    }
+
+    /// Distance travelled and speed (m, m/s) at time `t` since the start.
+    fn law(&self, t: f64) -> (f64, f64) {
+        let (v, tr, big_t) = (self.v, self.tr, self.duration);
+        if self.length == 0.0 || t <= 0.0 {
+            return (0.0, 0.0);
+        }
+        if t >= big_t {
+            return (self.length, 0.0);
+        }
+        // Ramp up: v(t) = v·(1 - cos(πt/tr))/2; ramp down mirrors it.
+        let ramp_s = |t: f64| v * (t / 2.0 - tr / (2.0 * PI) * (PI * t / tr).sin());
+        let ramp_v = |t: f64| v * (1.0 - (PI * t / tr).cos()) / 2.0;
+        if t < tr {
+            (ramp_s(t), ramp_v(t))
+        } else if t <= big_t - tr {
+            (v * tr / 2.0 + v * (t - tr), v)
+        } else {
+            let left = big_t - t;
+            (self.length - ramp_s(left), ramp_v(left))
+        }
+    }
+
+    /// Commanded pose and twist at absolute time `t`.
+    fn command(&self, t: f64) -> (Pose, Vector3<f64>) {
+        let (s, sd) = self.law(t - self.t0);
+        let u = if self.length == 0.0 { 0.0 } else { s / self.length };
+        let (pose, dpdu) = self.piece.at(u);
+        let rate = if self.length == 0.0 { 0.0 } else { sd / self.length };
+        (pose, dpdu * rate)
+    }
+}
+
+/// The timed pieces of a path, or why the path is refused.
+fn plan(path: &Path, design: &Design, speed: f64, ramp: f64) -> Result<Vec<Timed>, SimError> {
+    let bad = |value: String, expected: &str| SimError::BadPath {
+        value,
+        expected: expected.into(),
+    };
+    let finite = |p: &Pose| p.x.is_finite() && p.y.is_finite() && p.theta.is_finite();
+    let cl = design.char_len();
+    let pieces: Vec<Piece> = match path {
+        Path::Segment { from, to } => {
+            if !finite(from) || !finite(to) {
+                return Err(bad(format!("segment {from:?} -> {to:?}"), "finite poses"));
+            }
+            vec![Piece::Line { from: *from, to: *to }]
+        }
+        Path::Circle {
+            centre,
+            radius,
+            start,
+            sweep,
+            theta,
+        } => {
+            let finite_numbers = centre.iter().chain([start, sweep, theta]).all(|v| v.is_finite());
+            if !finite_numbers || !radius.is_finite() || *radius <= 0.0 {
+                return Err(bad(
+                    format!("circle centre {centre:?}, radius {radius}, start {start}, sweep {sweep}, theta {theta}"),
+                    "finite numbers and a radius > 0 (m)",
+                ));
+            }
+            vec![Piece::Arc {
+                centre: *centre,
+                radius: *radius,
+                start: *start,
+                sweep: *sweep,
+                theta: *theta,
+            }]
+        }
+        Path::Waypoints { poses } => {
+            if poses.len() < 2 || !poses.iter().all(finite) {
+                return Err(bad(format!("{} waypoints", poses.len()), "at least two finite poses"));
+            }
+            poses.windows(2).map(|w| Piece::Line { from: w[0], to: w[1] }).collect()
+        }
+    };
+    let mut t0 = 0.0;
+    let mut timed = Vec::with_capacity(pieces.len());
+    for p in pieces {
+        let tp = Timed::new(p, t0, cl, speed, ramp);
+        t0 += tp.duration;
+        timed.push(tp);
+    }
+    Ok(timed)
+}
+
+/// The commanded pose and twist at time `t` (clamped to the path).
+fn command(plan: &[Timed], t: f64) -> (Pose, Vector3<f64>) {
+    let piece = plan
+        .iter()
+        .rev()
+        .find(|p| t >= p.t0 && p.duration > 0.0)
+        .or_else(|| plan.first())
+        .expect("a plan has at least one piece");
+    piece.command(t)
+}
+
+fn normalised_distance(a: Pose, b: Pose, cl: f64) -> f64 {
+    ((a.x - b.x).powi(2) + (a.y - b.y).powi(2) + (cl * (a.theta - b.theta)).powi(2)).sqrt()
+}
+
+/// Drives the mechanism of `design`, assembled in `mode` at the start of
+/// `path`, along the path (see the module docs).
+///
+/// Errors: refused settings or path, or a commanded pose along the path that
+/// is unreachable or has no finite feed-forward (checked before simulating).
+/// A run that blows up is not an error: it comes back with status
+/// [`TrajectoryStatus::Diverged`] and the rows recorded so far.
+pub fn drive(
+    design: &Design,
+    mode: WorkingMode,
+    path: &Path,
+    settings: &TrajectorySettings,
+) -> Result<Trajectory, SimError> {
+    settings.sim.validate()?;
+    let s = settings;
+    for (field, v) in [
+        ("trajectory.speed", s.speed),
+        ("trajectory.ramp_time", s.ramp_time),
+        ("trajectory.divergence", s.divergence),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(SimError::BadSettings {
+                field,
+                value: v.to_string(),
+                expected: "a finite value > 0".into(),
+            });
+        }
+    }
+    if !(s.hold.is_finite() && s.hold >= 0.0) || s.record_every == 0 {
+        return Err(SimError::BadSettings {
+            field: "trajectory.hold / trajectory.record_every",
+            value: format!("{} / {}", s.hold, s.record_every),
+            expected: "hold >= 0 (s) and record_every >= 1".into(),
+        });
+    }
+    let timed = plan(path, design, s.speed, s.ramp_time)?;
+    let duration: f64 = timed.iter().map(|p| p.duration).sum();
+    let dt = s.sim.dt;
+    let n_steps = ((duration + s.hold) / dt - 1e-9).ceil().max(1.0) as u64;
+    let cl = design.char_len();
+
+    if n_steps > MAX_STEPS || n_steps / s.record_every as u64 > MAX_ROWS {
+        return Err(SimError::BadSettings {
+            field: "trajectory.speed / sim.dt / trajectory.record_every",
+            value: format!("{n_steps} steps, a row every {}", s.record_every),
+            expected: format!("at most {MAX_STEPS} steps and {MAX_ROWS} recorded rows"),
+        });
+    }
+
+    // The targets of step k; every step is checked before the first one.
+    let kinematic = s.sim.actuation == Actuation::Kinematic;
+    let sub = s.sim.substeps as f64;
+    let lead = if kinematic { 1.0 } else { (sub - 1.0) / (2.0 * sub) };
+    let target = |k: u64| -> Result<([f64; 3], [f64; 3]), SimError> {
+        let t = (k as f64 + lead) * dt;
+        let (pose, twist) = command(&timed, t);
+        let q = design
+            .inverse(pose, mode)
+            .map_err(|source| SimError::PathUnreachable { t, pose, source })?;
+        let rho_dot = if twist.iter().all(|v| *v == 0.0) {
+            [0.0; 3]
+        } else {
+            match Jacobians::new(&q, cl).k_matrix().map(|k| k * twist) {
+                Some(r) if r.iter().all(|v| v.is_finite()) => [r[0], r[1], r[2]],
+                _ => return Err(SimError::PathSingular { t, pose, m: q.m }),
+            }
+        };
+        Ok((q.rho, rho_dot))
+    };
+    for k in 0..n_steps {
+        target(k)?;
+    }
+
+    let (start, _) = command(&timed, 0.0);
+    let mut mech = Mechanism::new(design, start, mode, &s.sim)?;
+    let limit = s.divergence * design.scale();
+    let mut rows = Vec::with_capacity((n_steps as usize) / s.record_every + 1);
+    let mut max_err: f64 = 0.0;
+    let mut max_viol: f64 = 0.0;
+    let mut status = TrajectoryStatus::Completed;
+    let mut message = None;
+    for k in 0..n_steps {
+        let (rho, rho_dot) = target(k)?;
+        mech.set_targets(rho, rho_dot);
+        mech.step();
+        let t = (k as f64 + 1.0) * dt;
+        let pose = mech.pose();
+        let (commanded, _) = command(&timed, t);
+        let viol = mech.constraint_violation();
+        let err = normalised_distance(pose, commanded, cl);
+        let bad_state = !viol.is_finite() || !err.is_finite() || !mech.is_finite();
+        if !bad_state {
+            max_err = max_err.max(err);
+            max_viol = max_viol.max(viol);
+        }
+        let last = k + 1 == n_steps;
+        let stop = bad_state || viol > limit;
+        if stop || last || (k + 1) % s.record_every as u64 == 0 {
+            rows.push(TrajectoryRow {
+                t,
+                pose,
+                commanded,
+                rho: mech.rho(),
+                forces: mech.actuator_forces(),
+                constraint_violation: viol,
+                tracking_error: err,
+            });
+        }
+        if stop {
+            status = TrajectoryStatus::Diverged;
+            message = Some(if bad_state {
+                format!("diverged at t = {t:.6} s (step {}): the state became non-finite", k + 1)
+            } else {
+                format!(
+                    "diverged at t = {t:.6} s (step {}): constraint violation {viol:.3e} m exceeds {limit:.3e} m",
+                    k + 1
+                )
+            });
+            break;
+        }
+    }
+    Ok(Trajectory {
+        status,
+        message,
+        rows,
+        steps: mech.steps(),
+        duration,
+        max_tracking_error: max_err,
+        max_constraint_violation: max_viol,
+    })
+}
