@@ -43,7 +43,10 @@ impl Grid {
 
     /// Centre of cell (i, j) (m).
     pub fn centre(&self, i: usize, j: usize) -> (f64, f64) {
-        (self.x0 + (i as f64 + 0.5) * self.dx(), self.y0 + (j as f64 + 0.5) * self.dy())
+        (
+            self.x0 + (i as f64 + 0.5) * self.dx(),
+            self.y0 + (j as f64 + 0.5) * self.dy(),
+        )
     }
 
     /// Number of cells.

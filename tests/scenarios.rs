@@ -31,7 +31,10 @@ fn the_quick_scenario_runs_end_to_end() {
     let s = Scenario::load(&p).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("quick");
-    let options = isoloci::run::RunOptions { threads: Some(2), progress: &isoloci::progress::Silent };
+    let options = isoloci::run::RunOptions {
+        threads: Some(2),
+        progress: &isoloci::progress::Silent,
+    };
     let summary = isoloci::run::run(&s, &out, &options, |_, _, _| {}).unwrap();
     assert_eq!(summary.studies.len(), s.spec.study.len());
     for st in &summary.studies {
