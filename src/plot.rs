@@ -236,6 +236,62 @@ pub fn curves(
         y_label,
         title,
         markers,
+        log: (false, false),
+    };
+    render(&fig, stem)
+}
+
+/// [`curves`] with logarithmic axes where `log = (x, y)` says so: points
+/// with a non-positive coordinate on a log axis are gaps; ticks read 1e-5,
+/// 3.2e-5, ...
+pub fn curves_log(
+    series: &[Series],
+    x_label: &str,
+    y_label: &str,
+    title: &str,
+    markers: &[Marker],
+    log: (bool, bool),
+    stem: &Path,
+) -> Result<Vec<PathBuf>, PlotError> {
+    let tr = |v: f64, on: bool| {
+        if !on {
+            v
+        } else if v > 0.0 {
+            v.log10()
+        } else {
+            f64::NAN
+        }
+    };
+    let mut logged = Vec::with_capacity(series.len());
+    for s in series {
+        if s.x.len() != s.y.len() {
+            return Err(PlotError(format!(
+                "curves: series {:?} has {} x values but {} y values",
+                s.name,
+                s.x.len(),
+                s.y.len()
+            )));
+        }
+        logged.push(Series {
+            name: s.name.clone(),
+            x: s.x.iter().map(|&v| tr(v, log.0)).collect(),
+            y: s.y.iter().map(|&v| tr(v, log.1)).collect(),
+        });
+    }
+    let markers: Vec<Marker> = markers
+        .iter()
+        .map(|m| Marker {
+            x: tr(m.x, log.0),
+            ..m.clone()
+        })
+        .collect();
+    let fig = CurvesFigure {
+        series: &logged,
+        x_label,
+        y_label,
+        title,
+        markers: &markers,
+        log,
     };
     render(&fig, stem)
 }
@@ -605,6 +661,55 @@ fn point_at(pts: &[Pt], f: f64) -> Option<Pt> {
 }
 
 /// Tick label: at most four decimals, no trailing zeros, no "-0".
+/// How an axis labels its ticks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Ticks {
+    /// Plain numbers; the span of the axis picks the format.
+    Linear(f64, f64),
+    /// The axis holds log10 of the data: label v as 10^v.
+    Log,
+}
+
+fn tick_label(v: f64, t: Ticks) -> String {
+    match t {
+        Ticks::Log => {
+            let r = v.round();
+            if (v - r).abs() < 1e-9 {
+                format!("1e{r}")
+            } else {
+                let s = format!("{:.1e}", 10f64.powf(v));
+                s.replace(".0e", "e")
+            }
+        }
+        Ticks::Linear(lo, hi) => {
+            let mag = lo.abs().max(hi.abs());
+            if v == 0.0 {
+                return "0".into();
+            }
+            if mag > 0.0 && !(1e-3..1e6).contains(&mag) {
+                // 5.00e-5 -> 5e-5, 2.50e-5 -> 2.5e-5.
+                let s = format!("{v:.2e}");
+                let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+                let m = if m.contains('.') {
+                    m.trim_end_matches('0').trim_end_matches('.')
+                } else {
+                    m
+                };
+                return format!("{m}e{e}");
+            }
+            let step = ((hi - lo).abs() / 8.0).max(f64::MIN_POSITIVE);
+            let decimals = (-step.log10().floor() + 1.0).clamp(0.0, 8.0) as usize;
+            let s = format!("{v:.decimals$}");
+            let s = if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.')
+            } else {
+                &s
+            };
+            if s == "-0" { "0".into() } else { s.into() }
+        }
+    }
+}
+
 fn tick(v: f64) -> String {
     let s = format!("{v:.4}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
@@ -731,6 +836,7 @@ fn axes<DB: DrawingBackend>(
     y_desc: &str,
     grid_lines: bool,
     n_ticks: (usize, usize),
+    ticks: Option<(Ticks, Ticks)>,
 ) -> Result<View, PlotError> {
     let mut chart = ChartBuilder::on(area)
         .margin_top(top)
@@ -740,14 +846,16 @@ fn axes<DB: DrawingBackend>(
         .y_label_area_size(left)
         .build_cartesian_2d(data.x0..data.x1, data.y0..data.y1)
         .map_err(de)?;
-    let fmt = |v: &f64| tick(*v);
+    let (tx, ty) = ticks.unwrap_or((Ticks::Linear(data.x0, data.x1), Ticks::Linear(data.y0, data.y1)));
+    let fmt_x = |v: &f64| tick_label(*v, tx);
+    let fmt_y = |v: &f64| tick_label(*v, ty);
     let mut mesh = chart.configure_mesh();
     mesh.x_desc(x_desc)
         .y_desc(y_desc)
         .x_labels(n_ticks.0)
         .y_labels(n_ticks.1)
-        .x_label_formatter(&fmt)
-        .y_label_formatter(&fmt)
+        .x_label_formatter(&fmt_x)
+        .y_label_formatter(&fmt_y)
         .label_style((FONT, 20.0).into_font().color(&INK))
         .axis_desc_style((FONT, 23.0).into_font().color(&INK))
         .axis_style(INK.stroke_width(1))
@@ -908,6 +1016,7 @@ impl Figure for MapFigure<'_> {
                 "y (m)",
                 false,
                 (8, 8),
+                None,
             )?;
             draw_map_panel(&pen, map, &view)?;
             let foot_y = (y_off + chart_h) as f64 + FOOT_H as f64 / 2.0 - 4.0;
@@ -1281,6 +1390,8 @@ struct CurvesFigure<'a> {
     y_label: &'a str,
     title: &'a str,
     markers: &'a [Marker],
+    /// The series and markers hold log10 of the data on these axes (x, y).
+    log: (bool, bool),
 }
 
 impl Figure for CurvesFigure<'_> {
@@ -1323,6 +1434,10 @@ impl Figure for CurvesFigure<'_> {
             self.y_label,
             true,
             (10, 8),
+            Some((
+                if self.log.0 { Ticks::Log } else { Ticks::Linear(x0, x1) },
+                if self.log.1 { Ticks::Log } else { Ticks::Linear(y0, y1) },
+            )),
         )?;
         let plot = view.px;
 
@@ -1497,6 +1612,7 @@ impl Figure for LociFigure<'_> {
             "y (m)",
             true,
             (8, 8),
+            None,
         )?;
         let mut avoid: Vec<Bbox> = Vec::new();
         let mut occupied: Vec<Pt> = Vec::new();

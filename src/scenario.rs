@@ -8,8 +8,12 @@
 
 use crate::design::{Design, DesignSpec, RReading};
 use crate::error::DesignError;
+use crate::geometry::Pose;
 use crate::grid::Matrix;
 use crate::mode::WorkingMode;
+use crate::sim::{
+    Actuation, MassModel, Path as SimPath, ProbeMasses, ProbeSettings, SimSettings, Topology, TrajectorySettings,
+};
 use serde::Deserialize;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -46,6 +50,14 @@ pub enum StudySpec {
     Sweep(SweepSpec),
     /// The paper's claims, each evaluated under both readings of R.
     PaperClaims(ClaimsSpec),
+    /// Static probes of the simulated mechanism at listed poses.
+    SimProbe(SimProbeSpec),
+    /// The simulated mechanism driven along a Cartesian path.
+    SimTrajectory(SimTrajectorySpec),
+    /// Simulated kappa maps against the analytic one.
+    SimMap(SimMapSpec),
+    /// Probes on walks towards parallel and serial singularities.
+    SingularityApproach(ApproachSpec),
 }
 
 /// Actuator stiffness: one value for all three actuators, or one each (N/m).
@@ -349,6 +361,313 @@ fn default_claims_sweep() -> Range {
     Range::Steps([0.25, 4.0, 0.05])
 }
 
+/// Solver and probe settings of the sim studies that probe (`sim_probe`,
+/// `sim_map`, `singularity_approach`): the optional `[study.sim]` table.
+/// Unset keys take [`ProbeSettings::default`]'s values.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeKeys {
+    /// Actuator damping (N·s/m).
+    pub c: Option<f64>,
+    /// Time step (s).
+    pub dt: Option<f64>,
+    /// Substeps per step.
+    pub substeps: Option<usize>,
+    /// PGS iterations per substep.
+    pub pgs_iterations: Option<usize>,
+    /// `"platform_rooted"`, `"ground_rooted"` or `"all_impulse"`.
+    pub topology: Option<Topology>,
+    /// Modal angular frequency of the quasi-static masses (rad/s).
+    pub omega: Option<f64>,
+    /// Platform and link mass relative to the slider masses.
+    pub light_ratio: Option<f64>,
+    /// Probe displacement relative to the design's size.
+    pub amplitude: Option<f64>,
+    /// Equilibrium residual threshold, relative to the probe displacement.
+    pub tolerance: Option<f64>,
+    /// Consecutive steps below the tolerance.
+    pub calm_steps: Option<usize>,
+    /// Step limit of one settle.
+    pub max_steps: Option<usize>,
+    /// Also measure the kinematic Jacobian.
+    pub jacobian: Option<bool>,
+}
+
+impl ProbeKeys {
+    /// The probe settings for actuator stiffness `k` (N/m).
+    pub fn settings(&self, k: [f64; 3]) -> ProbeSettings {
+        let d = ProbeSettings::default();
+        let (omega0, light0) = match d.masses {
+            ProbeMasses::QuasiStatic { omega, light_ratio } => (omega, light_ratio),
+            ProbeMasses::Model => (30.0, 1e-6),
+        };
+        ProbeSettings {
+            sim: SimSettings {
+                k,
+                c: self.c.map_or(d.sim.c, |c| [c; 3]),
+                dt: self.dt.unwrap_or(d.sim.dt),
+                substeps: self.substeps.unwrap_or(d.sim.substeps),
+                pgs_iterations: self.pgs_iterations.unwrap_or(d.sim.pgs_iterations),
+                topology: self.topology.unwrap_or(d.sim.topology),
+                ..d.sim
+            },
+            masses: ProbeMasses::QuasiStatic {
+                omega: self.omega.unwrap_or(omega0),
+                light_ratio: self.light_ratio.unwrap_or(light0),
+            },
+            amplitude: self.amplitude.unwrap_or(d.amplitude),
+            tolerance: self.tolerance.unwrap_or(d.tolerance),
+            calm_steps: self.calm_steps.unwrap_or(d.calm_steps),
+            max_steps: self.max_steps.unwrap_or(d.max_steps),
+            jacobian: self.jacobian.unwrap_or(d.jacobian),
+            divergence: d.divergence,
+        }
+    }
+}
+
+/// `kind = "sim_probe"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimProbeSpec {
+    /// Study name.
+    pub name: String,
+    /// Poses `[x, y, theta]` (m, m, rad).
+    pub poses: Vec<[f64; 3]>,
+    /// Working mode 1..8.
+    pub mode: WorkingMode,
+    /// Actuator stiffness (N/m): one value or three.
+    pub k: Stiffness,
+    /// Solver and probe settings.
+    #[serde(default)]
+    pub sim: ProbeKeys,
+    /// Worker threads are the run's; nothing else.
+    #[serde(default, rename = "R_is")]
+    pub r_is: Option<RReading>,
+}
+
+/// A straight path for `sim_trajectory`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentKeys {
+    /// Start pose `[x, y, theta]`.
+    pub from: [f64; 3],
+    /// End pose `[x, y, theta]`.
+    pub to: [f64; 3],
+}
+
+/// A circular arc for `sim_trajectory`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CircleKeys {
+    /// Centre `[x, y]` (m).
+    pub centre: [f64; 2],
+    /// Radius (m).
+    pub radius: f64,
+    /// Start angle on the circle (rad, default 0).
+    #[serde(default)]
+    pub start: f64,
+    /// Signed swept angle (rad, default 2·pi).
+    #[serde(default = "full_turn")]
+    pub sweep: f64,
+    /// Platform orientation along the arc (rad, default 0).
+    #[serde(default)]
+    pub theta: f64,
+}
+
+fn full_turn() -> f64 {
+    2.0 * std::f64::consts::PI
+}
+
+/// Mechanism and driving settings of `sim_trajectory`: the optional
+/// `[study.sim]` table. Unset keys take [`TrajectorySettings::default`]'s.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriveKeys {
+    /// `"spring"` (default) or `"kinematic"` (ideal actuators).
+    pub actuation: Option<Actuation>,
+    /// Actuator damping (N·s/m).
+    pub c: Option<f64>,
+    /// Time step (s).
+    pub dt: Option<f64>,
+    /// Substeps per step.
+    pub substeps: Option<usize>,
+    /// PGS iterations per substep.
+    pub pgs_iterations: Option<usize>,
+    /// Tree / loop-closure split.
+    pub topology: Option<Topology>,
+    /// Slider mass (kg).
+    pub slider_mass: Option<f64>,
+    /// Link mass (kg).
+    pub link_mass: Option<f64>,
+    /// Platform mass (kg).
+    pub platform_mass: Option<f64>,
+    /// Duration of each velocity ramp (s).
+    pub ramp_time: Option<f64>,
+    /// Time held at the end with the targets fixed (s).
+    pub hold: Option<f64>,
+    /// Record every n-th step.
+    pub record_every: Option<usize>,
+}
+
+/// `kind = "sim_trajectory"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimTrajectorySpec {
+    /// Study name.
+    pub name: String,
+    /// Working mode 1..8 the mechanism is assembled in.
+    pub mode: WorkingMode,
+    /// A straight path; or `circle`, or `waypoints`.
+    #[serde(default)]
+    pub segment: Option<SegmentKeys>,
+    /// A circular arc at constant orientation.
+    #[serde(default)]
+    pub circle: Option<CircleKeys>,
+    /// Poses `[x, y, theta]` joined by straight segments.
+    #[serde(default)]
+    pub waypoints: Option<Vec<[f64; 3]>>,
+    /// Cruise speed (m/s, default 0.1).
+    #[serde(default)]
+    pub speed: Option<f64>,
+    /// Actuator stiffness (N/m, default 1e4).
+    #[serde(default)]
+    pub k: Option<Stiffness>,
+    /// Mechanism and driving settings.
+    #[serde(default)]
+    pub sim: DriveKeys,
+}
+
+impl SimTrajectorySpec {
+    /// The path.
+    pub fn path(&self) -> Option<SimPath> {
+        let pose = |p: [f64; 3]| Pose::new(p[0], p[1], p[2]);
+        match (&self.segment, &self.circle, &self.waypoints) {
+            (Some(s), None, None) => Some(SimPath::Segment {
+                from: pose(s.from),
+                to: pose(s.to),
+            }),
+            (None, Some(c), None) => Some(SimPath::Circle {
+                centre: c.centre,
+                radius: c.radius,
+                start: c.start,
+                sweep: c.sweep,
+                theta: c.theta,
+            }),
+            (None, None, Some(w)) => Some(SimPath::Waypoints {
+                poses: w.iter().map(|&p| pose(p)).collect(),
+            }),
+            _ => None,
+        }
+    }
+
+    /// The driving settings.
+    pub fn settings(&self) -> TrajectorySettings {
+        let d = TrajectorySettings::default();
+        let k = &self.sim;
+        TrajectorySettings {
+            sim: SimSettings {
+                topology: k.topology.unwrap_or(d.sim.topology),
+                actuation: k.actuation.unwrap_or(d.sim.actuation),
+                masses: MassModel {
+                    slider_mass: k.slider_mass.unwrap_or(d.sim.masses.slider_mass),
+                    link_mass: k.link_mass.unwrap_or(d.sim.masses.link_mass),
+                    platform_mass: k.platform_mass.unwrap_or(d.sim.masses.platform_mass),
+                    ..d.sim.masses
+                },
+                k: self.k.map_or(d.sim.k, Stiffness::values),
+                c: k.c.map_or(d.sim.c, |c| [c; 3]),
+                dt: k.dt.unwrap_or(d.sim.dt),
+                substeps: k.substeps.unwrap_or(d.sim.substeps),
+                pgs_iterations: k.pgs_iterations.unwrap_or(d.sim.pgs_iterations),
+                ..d.sim
+            },
+            speed: self.speed.unwrap_or(d.speed),
+            ramp_time: k.ramp_time.unwrap_or(d.ramp_time),
+            hold: k.hold.unwrap_or(d.hold),
+            record_every: k.record_every.unwrap_or(d.record_every),
+            divergence: d.divergence,
+        }
+    }
+}
+
+/// `kind = "sim_map"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimMapSpec {
+    /// Study name.
+    pub name: String,
+    /// Working mode 1..8.
+    pub mode: WorkingMode,
+    /// Cells per side (default 25).
+    #[serde(default = "default_sim_resolution")]
+    pub resolution: usize,
+    /// Actuator stiffness (N/m): one value or three.
+    pub k: Stiffness,
+    /// Probe at this orientation (rad) instead of the one maximising
+    /// kappa(Kbar); or `theta_deg`.
+    #[serde(default)]
+    pub theta: Option<f64>,
+    /// The same in degrees.
+    #[serde(default)]
+    pub theta_deg: Option<f64>,
+    /// Box `[x0, x1, y0, y1]` (m).
+    #[serde(default, rename = "box")]
+    pub bounds: Option<[f64; 4]>,
+    /// Read R this way for this study.
+    #[serde(default, rename = "R_is")]
+    pub r_is: Option<RReading>,
+    /// Solver and probe settings.
+    #[serde(default)]
+    pub sim: ProbeKeys,
+}
+
+fn default_sim_resolution() -> usize {
+    25
+}
+
+/// `kind = "singularity_approach"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ApproachSpec {
+    /// Study name.
+    pub name: String,
+    /// Working mode 1..8.
+    pub mode: WorkingMode,
+    /// Actuator stiffness (N/m).
+    pub k: Stiffness,
+    /// Start pose `[x, y, theta]` (default: the best-conditioned pose of the mode).
+    #[serde(default)]
+    pub start: Option<[f64; 3]>,
+    /// Leg 1..3 of the serial approach (default 1).
+    #[serde(default = "default_leg")]
+    pub leg: usize,
+    /// Direction `[dx, dy]` of the parallel approach (default: towards the
+    /// nearest det A = 0 clear of serial singularities).
+    #[serde(default)]
+    pub direction: Option<[f64; 2]>,
+    /// Where the walks stop (default 1e-4).
+    #[serde(default = "default_kappa_min")]
+    pub kappa_min: f64,
+    /// Points per factor 10 of kappa (default 2).
+    #[serde(default = "default_per_decade")]
+    pub per_decade: usize,
+    /// Solver and probe settings.
+    #[serde(default)]
+    pub sim: ProbeKeys,
+}
+
+fn default_leg() -> usize {
+    1
+}
+
+fn default_kappa_min() -> f64 {
+    1e-4
+}
+
+fn default_per_decade() -> usize {
+    2
+}
+
 impl StudySpec {
     /// The study's own reading of R, when it overrides the design's.
     pub fn r_is(&self) -> Option<RReading> {
@@ -359,6 +678,8 @@ impl StudySpec {
             StudySpec::SingularityLoci(s) => s.r_is,
             StudySpec::GlobalIndices(s) => s.r_is,
             StudySpec::Sweep(s) => s.r_is,
+            StudySpec::SimProbe(s) => s.r_is,
+            StudySpec::SimMap(s) => s.r_is,
             _ => None,
         }
     }
@@ -376,6 +697,10 @@ impl StudySpec {
             StudySpec::GlobalIndices(s) => &s.name,
             StudySpec::Sweep(s) => &s.name,
             StudySpec::PaperClaims(s) => &s.name,
+            StudySpec::SimProbe(s) => &s.name,
+            StudySpec::SimTrajectory(s) => &s.name,
+            StudySpec::SimMap(s) => &s.name,
+            StudySpec::SingularityApproach(s) => &s.name,
         }
     }
 
@@ -392,6 +717,10 @@ impl StudySpec {
             StudySpec::GlobalIndices(_) => "global_indices",
             StudySpec::Sweep(_) => "sweep",
             StudySpec::PaperClaims(_) => "paper_claims",
+            StudySpec::SimProbe(_) => "sim_probe",
+            StudySpec::SimTrajectory(_) => "sim_trajectory",
+            StudySpec::SimMap(_) => "sim_map",
+            StudySpec::SingularityApproach(_) => "singularity_approach",
         }
     }
 }
@@ -571,7 +900,7 @@ impl Scenario {
 }
 
 /// The study kinds, as written in `kind = "..."`.
-pub const STUDY_KINDS: [&str; 10] = [
+pub const STUDY_KINDS: [&str; 14] = [
     "poses",
     "direct_kinematics",
     "isotropy",
@@ -582,6 +911,10 @@ pub const STUDY_KINDS: [&str; 10] = [
     "global_indices",
     "sweep",
     "paper_claims",
+    "sim_probe",
+    "sim_trajectory",
+    "sim_map",
+    "singularity_approach",
 ];
 
 /// Parses the document by hand at the top level so that every table is
@@ -648,6 +981,10 @@ fn parse_spec(path: &Path, text: &str) -> Result<ScenarioSpec, ScenarioError> {
                 "global_indices" => StudySpec::GlobalIndices(IndicesSpec::deserialize(de()).map_err(err)?),
                 "sweep" => StudySpec::Sweep(SweepSpec::deserialize(de()).map_err(err)?),
                 "paper_claims" => StudySpec::PaperClaims(ClaimsSpec::deserialize(de()).map_err(err)?),
+                "sim_probe" => StudySpec::SimProbe(SimProbeSpec::deserialize(de()).map_err(err)?),
+                "sim_trajectory" => StudySpec::SimTrajectory(SimTrajectorySpec::deserialize(de()).map_err(err)?),
+                "sim_map" => StudySpec::SimMap(SimMapSpec::deserialize(de()).map_err(err)?),
+                "singularity_approach" => StudySpec::SingularityApproach(ApproachSpec::deserialize(de()).map_err(err)?),
                 other => {
                     return Err(at(
                         kind_span,
@@ -674,6 +1011,29 @@ fn parse_spec(path: &Path, text: &str) -> Result<ScenarioSpec, ScenarioError> {
 
 fn finite_all(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
+}
+
+fn check_k(k: Option<Stiffness>) -> Result<(), (&'static str, String)> {
+    match k.map(Stiffness::values) {
+        Some(k) if !k.iter().all(|v| v.is_finite() && *v > 0.0) => {
+            Err(("k", format!("{k:?} (expected finite stiffnesses > 0, N/m)")))
+        }
+        _ => Ok(()),
+    }
+}
+
+fn sim_key(e: crate::sim::SimError) -> (&'static str, String) {
+    match e {
+        crate::sim::SimError::BadSettings { field, value, expected } => {
+            ("sim", format!("{field} = {value} (expected {expected})"))
+        }
+        other => ("sim", other.to_string()),
+    }
+}
+
+fn check_probe(k: Stiffness, keys: &ProbeKeys) -> Result<(), (&'static str, String)> {
+    check_k(Some(k))?;
+    keys.settings(k.values()).validate().map_err(sim_key)
 }
 
 fn check_resolution(n: usize) -> Result<(), (&'static str, String)> {
@@ -723,6 +1083,108 @@ pub fn study_theta(theta: Option<f64>, theta_deg: Option<f64>) -> f64 {
 /// Study-level checks that serde cannot express: (key, message).
 fn validate_study(s: &StudySpec) -> Result<(), (&'static str, String)> {
     match s {
+        StudySpec::SimProbe(p) => {
+            if p.poses.is_empty() {
+                return Err(("poses", "empty (expected at least one [x, y, theta])".into()));
+            }
+            if let Some(i) = p.poses.iter().position(|q| !finite_all(q)) {
+                return Err((
+                    "poses",
+                    format!("entry {} is not finite (expected [x, y, theta] in m, m, rad)", i + 1),
+                ));
+            }
+            check_probe(p.k, &p.sim)?;
+        }
+        StudySpec::SimTrajectory(t) => {
+            check_k(t.k)?;
+            if let Some(v) = t.speed
+                && !(v.is_finite() && v > 0.0)
+            {
+                return Err(("speed", format!("{v} (expected a finite speed > 0, m/s)")));
+            }
+            let Some(path) = t.path() else {
+                return Err((
+                    "segment",
+                    "expected exactly one of segment = { from = [x, y, theta], to = [x, y, theta] }, circle = { centre = [x, y], radius = R, ... } or waypoints = [[x, y, theta], ...]".into(),
+                ));
+            };
+            let bad_pose = |p: &Pose| !(p.x.is_finite() && p.y.is_finite() && p.theta.is_finite());
+            match &path {
+                SimPath::Segment { from, to } if bad_pose(from) || bad_pose(to) => {
+                    return Err(("segment", "from and to must be finite [x, y, theta]".into()));
+                }
+                SimPath::Circle {
+                    centre,
+                    radius,
+                    start,
+                    sweep,
+                    theta,
+                } if !(finite_all(centre)
+                    && radius.is_finite()
+                    && *radius > 0.0
+                    && start.is_finite()
+                    && sweep.is_finite()
+                    && theta.is_finite()) =>
+                {
+                    return Err((
+                        "circle",
+                        "expected finite centre, start, sweep and theta, and radius > 0 (m, rad)".into(),
+                    ));
+                }
+                SimPath::Waypoints { poses } if poses.len() < 2 || poses.iter().any(bad_pose) => {
+                    return Err(("waypoints", "expected at least two finite [x, y, theta]".into()));
+                }
+                _ => {}
+            }
+            let ts = t.settings();
+            ts.sim.validate().map_err(sim_key)?;
+            for (k, v) in [("sim", ts.ramp_time), ("sim", ts.hold)] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err((k, format!("ramp_time / hold = {v} (expected a finite time >= 0, s)")));
+                }
+            }
+            if ts.record_every == 0 {
+                return Err(("sim", "record_every = 0 (expected at least 1)".into()));
+            }
+        }
+        StudySpec::SimMap(m) => {
+            if !(2..=401).contains(&m.resolution) {
+                return Err((
+                    "resolution",
+                    format!("{} (expected 2..401 cells per side: one probe per cell)", m.resolution),
+                ));
+            }
+            check_box(m.bounds)?;
+            if m.theta.is_some() || m.theta_deg.is_some() {
+                check_theta(m.theta, m.theta_deg)?;
+            }
+            check_probe(m.k, &m.sim)?;
+        }
+        StudySpec::SingularityApproach(a) => {
+            if let Some(p) = a.start
+                && !finite_all(&p)
+            {
+                return Err(("start", format!("{p:?} (expected a finite [x, y, theta])")));
+            }
+            if !(1..=3).contains(&a.leg) {
+                return Err(("leg", format!("{} (expected a leg 1..3)", a.leg)));
+            }
+            if let Some(d) = a.direction
+                && !(finite_all(&d) && d[0].hypot(d[1]) > 0.0)
+            {
+                return Err(("direction", format!("{d:?} (expected a non-zero finite [dx, dy])")));
+            }
+            if !(a.kappa_min > 0.0 && a.kappa_min < 1.0) {
+                return Err(("kappa_min", format!("{} (expected 0 < kappa_min < 1)", a.kappa_min)));
+            }
+            if !(1..=20).contains(&a.per_decade) {
+                return Err((
+                    "per_decade",
+                    format!("{} (expected 1..20 points per decade)", a.per_decade),
+                ));
+            }
+            check_probe(a.k, &a.sim)?;
+        }
         StudySpec::Poses(p) => {
             if p.poses.is_empty() {
                 return Err(("poses", "empty (expected at least one [x, y, theta])".into()));

@@ -249,14 +249,14 @@ fn a_batch_is_bit_identical_on_one_and_two_threads_and_keeps_going_past_bad_pose
             })
             .collect()
     };
-    let one = probe_batch(&d, &poses, &ps, Some(1));
+    let one = probe_batch(&d, &poses, &ps, Some(1), &|_| {});
     let statuses: Vec<ProbeStatus> = one.iter().map(|r| r.status).collect();
     use ProbeStatus::*;
     assert_eq!(
         statuses,
         [Converged, Unreachable, Converged, Singular, Converged, Converged]
     );
-    let two = probe_batch(&d, &poses, &ps, Some(2));
+    let two = probe_batch(&d, &poses, &ps, Some(2), &|_| {});
     assert_eq!(strip(one), strip(two));
 }
 

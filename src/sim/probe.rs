@@ -251,6 +251,8 @@ pub struct ProbeResult {
     pub kappa_kx_sqrt: Option<f64>,
     /// Simulated `sqrt(kappa(T⁻¹·K_x,sim·T⁻¹))`, `K_x,sim = C_sim⁻¹`.
     pub kappa_k_sim: Option<f64>,
+    /// `|kappa_k_sim - kappa_k|` when the k_i are equal (then
+    /// `sqrt(kappa(Kbar_x)) = kappa(Kbar)`, `MODEL.md`), else
     /// `|kappa_k_sim - kappa_kx_sqrt|`.
     pub kappa_k_abs_err: Option<f64>,
     /// Simulated compliance (m/N, m/(N·m), rad/N, rad/(N·m)).
@@ -550,7 +552,15 @@ fn probe_inner(design: &Design, pose: Pose, mode: WorkingMode, ps: &ProbeSetting
         kappa_k: Some(kappa_k),
         kappa_kx_sqrt: Some(kappa_kx_sqrt),
         kappa_k_sim: ok.then_some(kappa_k_sim),
-        kappa_k_abs_err: ok.then_some((kappa_k_sim - kappa_kx_sqrt).abs()),
+        kappa_k_abs_err: ok.then_some({
+            let k = ps.sim.k;
+            let reference = if k[0] == k[1] && k[1] == k[2] {
+                kappa_k
+            } else {
+                kappa_kx_sqrt
+            };
+            (kappa_k_sim - reference).abs()
+        }),
         compliance_sim: ok.then(|| rows(&c_sim)),
         compliance: Some(rows(&c_an)),
         compliance_rel_err: ok.then(|| rel_err(&c_sim, &c_an)),
@@ -580,11 +590,16 @@ pub fn probe_batch(
     poses: &[(Pose, WorkingMode)],
     settings: &ProbeSettings,
     threads: Option<usize>,
+    progress: &(dyn Fn(usize) + Sync),
 ) -> Vec<ProbeResult> {
     let run = || {
         poses
             .par_iter()
-            .map(|&(pose, mode)| probe(design, pose, mode, settings))
+            .map(|&(pose, mode)| {
+                let r = probe(design, pose, mode, settings);
+                progress(1);
+                r
+            })
             .collect()
     };
     match threads.map(|n| rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build()) {

@@ -8,6 +8,7 @@ mod indices;
 mod isotropy;
 mod maps;
 mod poses;
+mod sim;
 mod sweep;
 
 use crate::design::Design;
@@ -94,6 +95,11 @@ fn dispatch(ctx: &Ctx, spec: &StudySpec) -> Result<StudyOutput, StudyError> {
         StudySpec::GlobalIndices(s) => indices::run(ctx, s),
         StudySpec::Sweep(s) => sweep::run(ctx, s),
         StudySpec::PaperClaims(s) => claims::run(ctx, s),
+        StudySpec::SimProbe(s) => sim::probe_study(ctx, s),
+        StudySpec::SimTrajectory(s) => sim::trajectory_study(ctx, s),
+        StudySpec::SimMap(_) | StudySpec::SingularityApproach(_) => {
+            Err(StudyError::Invalid("not implemented yet".into()))
+        }
     }
 }
 
