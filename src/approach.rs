@@ -13,7 +13,11 @@
 //!   `h_i = n_i·p - d + r·cos(theta)` is linear in p: moving P along
 //!   `sign(h_i)·n_i` reaches it at the distance `l - |h_i|`, in closed form.
 //!   Near it kappa falls as the square root of the distance
-//!   (`m_i = sqrt(l² - h_i²)`).
+//!   (`m_i = sqrt(l² - h_i²)`). If det A changes sign on the way (in WM1
+//!   the det A = 0 curve surrounds the isotropic pose inside the serial
+//!   boundary), the walk starts beyond the last crossing, at the best
+//!   kappa(Kbar) on the rest of the line, so that it meets the serial
+//!   singularity alone.
 //!
 //! In both cases the points are the solutions of `kappa(Kbar)(t) = target_j`
 //! with `target_j = kappa_0·10^(-j/per_decade)`, found by bisection on the
@@ -60,8 +64,13 @@ pub struct ApproachPoint {
 pub struct Approach {
     /// What it walks towards.
     pub target: Target,
-    /// The start pose.
+    /// The start pose: the requested one, or for a serial walk whose line
+    /// crosses det A = 0 first, the best-conditioned pose on the line beyond
+    /// the last crossing (so the walk sees the serial singularity alone).
     pub start: Pose,
+    /// Distance from the requested start to the last det A = 0 crossing on
+    /// the line, when a serial walk had to start beyond it (m).
+    pub parallel_crossing: Option<f64>,
     /// Unit direction of the walk in the plane.
     pub direction: [f64; 2],
     /// The singular pose at the end of the line.
@@ -236,6 +245,68 @@ pub fn approach(
             }
         },
     };
+    // A serial walk must not pass a parallel singularity on its way: start
+    // beyond the last det A sign change, at the best kappa(Kbar) there.
+    let mut parallel_crossing = None;
+    let (start, t_end, kappa0) = match target {
+        Target::Parallel => (start, t_end, kappa0),
+        Target::Serial { .. } => {
+            let n = 4000;
+            let det = |t: f64| eval(design, mode, at(start, dir, t)).map(|e| e.2);
+            let mut last_change = None;
+            let mut prev = det(0.0);
+            for k in 1..n {
+                let t = t_end * k as f64 / n as f64;
+                let cur = det(t);
+                if let (Some(a), Some(b)) = (prev, cur)
+                    && a.signum() != b.signum()
+                {
+                    last_change = Some((t_end * (k - 1) as f64 / n as f64, t));
+                }
+                prev = cur;
+            }
+            match last_change {
+                None => (start, t_end, kappa0),
+                Some((lo, hi)) => {
+                    // Bisect the crossing, then maximise kappa beyond it.
+                    let (mut lo, mut hi) = (lo, hi);
+                    let s0 = det(lo).map_or(0.0, f64::signum);
+                    for _ in 0..100 {
+                        let mid = 0.5 * (lo + hi);
+                        if det(mid).is_some_and(|d| d.signum() == s0) {
+                            lo = mid
+                        } else {
+                            hi = mid
+                        }
+                    }
+                    parallel_crossing = Some(hi);
+                    let kap = |t: f64| eval(design, mode, at(start, dir, t)).map_or(0.0, |e| e.0);
+                    let m = 400;
+                    let (mut bt, mut bk) = (hi, 0.0);
+                    for k in 1..m {
+                        let t = hi + (t_end - hi) * k as f64 / m as f64;
+                        let v = kap(t);
+                        if v > bk {
+                            (bt, bk) = (t, v);
+                        }
+                    }
+                    let h = (t_end - hi) / m as f64;
+                    let (t_best, k_best) =
+                        crate::optimize::brent_max(kap, (bt - h).max(hi), (bt + h).min(t_end), bt, bk, 1e-12 * t_end);
+                    if k_best.is_nan() || k_best <= kappa_min {
+                        return Err(ApproachError::NotFound(format!(
+                            "the line along n_{} crosses det A = 0 at {hi:.4} m, and beyond it kappa(Kbar) stays below kappa_min = {kappa_min}",
+                            match target {
+                                Target::Serial { leg } => leg + 1,
+                                Target::Parallel => 0,
+                            }
+                        )));
+                    }
+                    (at(start, dir, t_best), t_end - t_best, k_best)
+                }
+            }
+        }
+    };
     let singular = at(start, dir, t_end);
     let mut points = Vec::new();
     let mut lo = 0.0;
@@ -281,6 +352,7 @@ pub fn approach(
     Ok(Approach {
         target,
         start,
+        parallel_crossing,
         direction: [dir.x, dir.y],
         singular,
         points,
@@ -311,9 +383,17 @@ mod tests {
         .unwrap();
         // From O at theta = 0 (h = 0) along n_1: m_1 = 0 after exactly l.
         assert!((a.singular.p() - d.rails()[0].n * d.l()).norm() < 1e-12);
-        assert!(a.points.len() >= 8, "{} points", a.points.len());
+        // From the best kappa beyond the crossing (about 0.03) down to 1e-4.
+        assert!(a.points.len() >= 5, "{} points", a.points.len());
         for w in a.points.windows(2) {
             assert!(w[1].kappa_k < w[0].kappa_k && w[1].distance < w[0].distance);
+            // In WM1 the det A = 0 curve lies between O and m_1 = 0 (it crosses
+            // the y axis near 1.9): the walk starts beyond it and det A keeps
+            // one sign along it.
+            let crossing = a.parallel_crossing.expect("WM1 line from O crosses det A = 0");
+            assert!((1.8..1.95).contains(&crossing), "{crossing}");
+            let signs: Vec<f64> = a.points.iter().map(|p| p.det_a.signum()).collect();
+            assert!(signs.iter().all(|&s| s == signs[0]), "{signs:?}");
             // A factor sqrt(10) per point (2 per decade), to bisection accuracy.
             assert!((w[0].kappa_k / w[1].kappa_k - 10f64.sqrt()).abs() < 1e-6, "{:?}", w);
         }

@@ -138,5 +138,16 @@ fn report_md(scenario: &Scenario, summary: &Summary) -> String {
         s += &st.output.report;
         s += &format!("\n_Files: {}. {:.3} s._\n\n", st.output.files.join(", "), st.seconds);
     }
+    let rows: Vec<&crate::study::Agreement> = summary.studies.iter().flat_map(|st| &st.output.agreement).collect();
+    if !rows.is_empty() {
+        s += "## Simulation against analysis\n\nHow far the simulated mechanism (rapier2d-f64) agrees with the closed-form analysis, study by study, and where it stops agreeing.\n\n| study | compared | over | worst disagreement | where it stops agreeing |\n|---|---|---|---|---|\n";
+        for r in rows {
+            s += &format!(
+                "| {} | {} | {} | {} | {} |\n",
+                r.study, r.what, r.range, r.worst, r.frontier
+            );
+        }
+        s += "\n";
+    }
     s
 }

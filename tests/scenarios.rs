@@ -27,10 +27,22 @@ fn every_shipped_scenario_validates() {
 
 #[test]
 fn the_quick_scenario_runs_end_to_end() {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/quick.toml");
+    runs_end_to_end("quick");
+}
+
+#[test]
+fn the_sim_and_validation_scenarios_run_end_to_end() {
+    // Both take about a second in release (the paper and stress scenarios,
+    // a minute and ten seconds, are left to the README's commands).
+    runs_end_to_end("sim");
+    runs_end_to_end("validation");
+}
+
+fn runs_end_to_end(stem: &str) {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{stem}.toml"));
     let s = Scenario::load(&p).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("quick");
+    let out = dir.path().join(stem);
     let options = isoloci::run::RunOptions {
         threads: Some(2),
         progress: &isoloci::progress::Silent,

@@ -524,6 +524,7 @@ pub(super) fn run(ctx: &Ctx, spec: &ClaimsSpec) -> Result<StudyOutput, StudyErro
         spec.name, json_name
     );
     Ok(StudyOutput {
+        agreement: Vec::new(),
         files: vec![json_name, md_name],
         summary,
         report,

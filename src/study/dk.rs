@@ -70,6 +70,7 @@ pub(super) fn run(design: &Design, spec: &DkSpec, dir: &Path) -> Result<StudyOut
     csv.write(&dir.join(&csv_name))?;
     write_json(&dir.join(&json_name), &cases)?;
     Ok(StudyOutput {
+        agreement: Vec::new(),
         files: vec![csv_name, json_name],
         summary: format!("assembly modes per rho: {counts:?}"),
         report: format!(

@@ -108,6 +108,7 @@ pub(super) fn run(ctx: &Ctx, s: &IndicesSpec) -> Result<StudyOutput, StudyError>
         s.mode
     );
     Ok(StudyOutput {
+        agreement: Vec::new(),
         files: vec![json, csv_name],
         summary,
         report,

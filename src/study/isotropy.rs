@@ -61,6 +61,7 @@ pub(super) fn run(design: &Design, spec: &IsotropySpec, dir: &Path) -> Result<St
     write_json(&dir.join(&json_name), &found)?;
     let iso = found.iter().filter(|f| f.isotropic).count();
     Ok(StudyOutput {
+        agreement: Vec::new(),
         files: vec![csv_name, json_name],
         summary: format!(
             "{iso} of {} modes have an isotropic pose (L = {} m)",

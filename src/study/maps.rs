@@ -126,6 +126,7 @@ pub(super) fn kappa_map(ctx: &Ctx, s: &KappaMapSpec) -> Result<StudyOutput, Stud
         md_images(&files, &map_title(map))
     );
     Ok(StudyOutput {
+        agreement: Vec::new(),
         summary: describe(map),
         files,
         report,
@@ -174,6 +175,7 @@ pub(super) fn panels(ctx: &Ctx, s: &PanelsSpec) -> Result<StudyOutput, StudyErro
         md_images(&files, &title)
     );
     Ok(StudyOutput {
+        agreement: Vec::new(),
         summary: summary.join("; "),
         files,
         report,
@@ -193,6 +195,7 @@ pub(super) fn fixed(ctx: &Ctx, s: &FixedMapSpec) -> Result<StudyOutput, StudyErr
         md_images(&files, &map_title(map))
     );
     Ok(StudyOutput {
+        agreement: Vec::new(),
         summary: describe(map),
         files,
         report,
@@ -278,6 +281,7 @@ pub(super) fn loci(ctx: &Ctx, s: &LociSpec) -> Result<StudyOutput, StudyError> {
         md_images(&files, &title)
     );
     Ok(StudyOutput {
+        agreement: Vec::new(),
         summary: counts.join("; "),
         files,
         report,

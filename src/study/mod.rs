@@ -1,6 +1,7 @@
 //! Running studies: each kind of `[[study]]` has a module that computes its
 //! results and writes its files into the run's folder.
 
+mod analyser;
 mod claims;
 mod dk;
 mod figures;
@@ -27,7 +28,12 @@ pub struct StudyOutput {
     /// Markdown for the run's `report.md` (a heading and tables or figures).
     #[serde(skip)]
     pub report: String,
+    /// Rows for the run's "simulation against analysis" table (sim studies).
+    #[serde(skip)]
+    pub agreement: Vec<Agreement>,
 }
+
+pub use analyser::Agreement;
 
 /// Why a study could not complete.
 #[derive(Debug, thiserror::Error)]
@@ -97,9 +103,8 @@ fn dispatch(ctx: &Ctx, spec: &StudySpec) -> Result<StudyOutput, StudyError> {
         StudySpec::PaperClaims(s) => claims::run(ctx, s),
         StudySpec::SimProbe(s) => sim::probe_study(ctx, s),
         StudySpec::SimTrajectory(s) => sim::trajectory_study(ctx, s),
-        StudySpec::SimMap(_) | StudySpec::SingularityApproach(_) => {
-            Err(StudyError::Invalid("not implemented yet".into()))
-        }
+        StudySpec::SimMap(s) => analyser::sim_map(ctx, s),
+        StudySpec::SingularityApproach(s) => analyser::singularity_approach(ctx, s),
     }
 }
 

@@ -119,6 +119,7 @@ pub(super) fn run(design: &Design, spec: &PosesSpec, dir: &Path) -> Result<Study
     csv.write(&dir.join(&csv_name))?;
     write_json(&dir.join(&json_name), &entries)?;
     Ok(StudyOutput {
+        agreement: Vec::new(),
         files: vec![csv_name, json_name],
         summary: format!("{reached} of {total} pose/mode pairs reachable"),
         report: format!(

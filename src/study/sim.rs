@@ -147,7 +147,34 @@ pub(super) fn probe_study(ctx: &Ctx, s: &SimProbeSpec) -> Result<StudyOutput, St
         s.mode,
         s.k.values()
     );
+    let settled_k: Vec<f64> = results
+        .iter()
+        .filter(|r| r.converged)
+        .filter_map(|r| r.kappa_k)
+        .collect();
+    let agreement = vec![super::analyser::Agreement {
+        study: s.name.clone(),
+        what: format!("static probes, {}", s.mode),
+        range: format!(
+            "{} poses, kappa(Kbar) {:.1e}..{:.2}",
+            results.len(),
+            settled_k.iter().copied().fold(f64::INFINITY, f64::min),
+            settled_k.iter().copied().fold(0.0, f64::max)
+        ),
+        worst: format!(
+            "compliance {:.1e}, forces {:.1e}, |Δkappa| {:.1e}",
+            worst(|r| r.compliance_rel_err),
+            worst(|r| r.forces_rel_err),
+            worst(|r| r.kappa_k_abs_err)
+        ),
+        frontier: if settled == results.len() {
+            "every probe settled".into()
+        } else {
+            format!("{} of {} probes did not settle", results.len() - settled, results.len())
+        },
+    }];
     Ok(StudyOutput {
+        agreement,
         files: vec![csv_name, json_name],
         summary,
         report,
@@ -216,7 +243,14 @@ pub(super) fn assess(design: &Design, mode: WorkingMode, traj: &Trajectory) -> V
                 "det_A": s.det_a, "distance_to_simulated_pose": dist(s.pose, sim),
             })),
             "commanded_det_A": cmd_j.map(|j| j.det_a()),
-            "same_assembly_as_commanded": sim_sol.as_ref().zip(cmd_j).map(|((_, s), j)| s.mode == mode && s.det_a.signum() == j.det_a().signum()),
+            // A leg at its serial singularity (|m_i| < 1e-6·l) belongs to
+            // both signs: it does not count against the commanded mode.
+            "legs_at_serial_singularity": sim_sol.as_ref().map(|(_, s)| (0..3).filter(|&i| s.m[i].abs() < 1e-6 * design.l()).map(|i| i + 1).collect::<Vec<_>>()),
+            "same_assembly_as_commanded": sim_sol.as_ref().zip(cmd_j).map(|((_, s), j)| {
+                let signs = mode.signs();
+                (0..3).all(|i| s.m[i].abs() < 1e-6 * design.l() || s.m[i].signum() == signs[i])
+                    && s.det_a.signum() == j.det_a().signum()
+            }),
         })
     });
     json!({
@@ -352,5 +386,30 @@ pub(super) fn trajectory_study(ctx: &Ctx, s: &SimTrajectorySpec) -> Result<Study
         fin["same_assembly_as_commanded"],
         md_images(&files, &title)
     );
-    Ok(StudyOutput { files, summary, report })
+    let agreement = vec![super::analyser::Agreement {
+        study: s.name.clone(),
+        what: format!("trajectory tracking, {}", s.mode),
+        range: format!(
+            "{:.2} s; commanded kappa(Kbar) ≥ {:.1e}",
+            traj.duration,
+            assessment["commanded_min_kappa_K"].as_f64().unwrap_or(f64::NAN)
+        ),
+        worst: format!(
+            "tracking {:.1e} m, constraint {:.1e} m, peak force {:.2e} N",
+            traj.max_tracking_error,
+            traj.max_constraint_violation,
+            assessment["peak_actuator_force"].as_f64().unwrap_or(f64::NAN)
+        ),
+        frontier: match (traj.status, fin["same_assembly_as_commanded"].as_bool()) {
+            (TrajectoryStatus::Diverged, _) => format!("diverged: {}", traj.message.clone().unwrap_or_default()),
+            (_, Some(false)) => "ends in another assembly mode than commanded".into(),
+            _ => "completed in the commanded assembly mode".into(),
+        },
+    }];
+    Ok(StudyOutput {
+        files,
+        summary,
+        report,
+        agreement,
+    })
 }

@@ -299,6 +299,7 @@ pub(super) fn run(ctx: &Ctx, s: &SweepSpec) -> Result<StudyOutput, StudyError> {
     }
     report += &format!("Data: {}.\n", files[0]);
     Ok(StudyOutput {
+        agreement: Vec::new(),
         files,
         summary: summary.join("; "),
         report,
