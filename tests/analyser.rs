@@ -61,13 +61,9 @@ k = 1.0e4
         // Where kappa(Kbar) >= 0.05 the probe meets the issue-4 target
         // |kappa_sim - kappa| <= 1e-5 (measured ~1e-9); below, the same
         // 1e-5 holds down to ~1e-3 in tests/sim.rs, so one bound serves.
-        for i in 4..7 {
-            assert!(
-                (v(i) - v(3)).abs() <= 1e-5,
-                "cell {r:?}: column {} off by {}",
-                header[i],
-                (v(i) - v(3)).abs()
-            );
+        for (i, name) in header.iter().enumerate().take(7).skip(4) {
+            let off = (v(i) - v(3)).abs();
+            assert!(off <= 1e-5, "cell {r:?}: column {name} off by {off}");
         }
     }
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("m.json")).unwrap()).unwrap();
