@@ -9,7 +9,7 @@
 //! Both use rayon's global pool (all cores), as `isoloci run` does.
 //!
 //! History (Intel Xeon, Sapphire Rapids, 2 cores, KVM; `cargo bench --bench maps`):
-//! - 2026-12-15: see README.
+//! - 2026-12-15: figure set 641 ms (target < 1 s); sweep 11.4 s (target < 20 s).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use isoloci::grid::Grid;
