@@ -456,6 +456,44 @@ const VIRIDIS: [(f64, [f64; 3]); 17] = [
 ];
 
 /// viridis at `t` in [0, 1] (clamped), linearly interpolated.
+/// Fills the cells of `g` with `colour(cell index)` (None: left as the
+/// background), one rectangle per run of equal colour along a row.
+fn fill_cells<DB: DrawingBackend>(
+    pen: &Pen<DB>,
+    view: &View,
+    g: &Grid,
+    colour: impl Fn(usize) -> Option<RGBColor>,
+) -> Result<(), PlotError> {
+    for j in 0..g.ny {
+        let mut i = 0;
+        while i < g.nx {
+            let Some(c) = colour(g.index(i, j)) else {
+                i += 1;
+                continue;
+            };
+            let mut e = i + 1;
+            while e < g.nx && colour(g.index(e, j)) == Some(c) {
+                e += 1;
+            }
+            let a = view.map((g.x0 + i as f64 * g.dx(), g.y0 + (j + 1) as f64 * g.dy()));
+            let b = view.map((g.x0 + e as f64 * g.dx(), g.y0 + j as f64 * g.dy()));
+            pen.rect(
+                &Bbox {
+                    x0: a.0,
+                    x1: b.0,
+                    y0: a.1,
+                    y1: b.1,
+                },
+                rgba(c, 1.0),
+                true,
+                0,
+            )?;
+            i = e;
+        }
+    }
+    Ok(())
+}
+
 fn viridis(t: f64) -> RGBColor {
     ramp(&VIRIDIS, t)
 }
@@ -1164,32 +1202,11 @@ impl Obstacles {
 fn draw_map_panel<DB: DrawingBackend>(pen: &Pen<DB>, map: &KappaMap, view: &View) -> Result<(), PlotError> {
     let g = &map.grid;
     let data = view.data;
-    // Heat map: one rectangle per run of equal colour along a row; white
-    // (the background) where unreachable.
+    // Heat map: white (the background) where unreachable.
     let level_of = |v: f64| -> Option<u8> { v.is_finite().then(|| (v.clamp(0.0, 1.0) * 255.0).round() as u8) };
-    for j in 0..g.ny {
-        let mut i = 0;
-        while i < g.nx {
-            let Some(q) = level_of(map.kappa[g.index(i, j)]) else {
-                i += 1;
-                continue;
-            };
-            let mut e = i + 1;
-            while e < g.nx && level_of(map.kappa[g.index(e, j)]) == Some(q) {
-                e += 1;
-            }
-            let a = view.map((g.x0 + i as f64 * g.dx(), g.y0 + (j + 1) as f64 * g.dy()));
-            let b = view.map((g.x0 + e as f64 * g.dx(), g.y0 + j as f64 * g.dy()));
-            let cell = Bbox {
-                x0: a.0,
-                x1: b.0,
-                y0: a.1,
-                y1: b.1,
-            };
-            pen.rect(&cell, rgba(viridis(q as f64 / 255.0), 1.0), true, 0)?;
-            i = e;
-        }
-    }
+    fill_cells(pen, view, g, |c| {
+        level_of(map.kappa[c]).map(|q| viridis(q as f64 / 255.0))
+    })?;
 
     let mut obstacles = Obstacles::default();
     // Rails, across the plotted box.
@@ -1609,31 +1626,8 @@ impl FieldFigure<'_> {
     fn draw_panel<DB: DrawingBackend>(&self, pen: &Pen<DB>, panel: &FieldPanel, view: &View) -> Result<(), PlotError> {
         let g = self.grid;
         let colour = |v: f64| self.scale.t(v).map(inferno);
-        // One rectangle per run of equal colour along a row; the background
-        // where there is no data.
-        for j in 0..g.ny {
-            let mut i = 0;
-            while i < g.nx {
-                let Some(c) = colour(panel.values[g.index(i, j)]) else {
-                    i += 1;
-                    continue;
-                };
-                let mut e = i + 1;
-                while e < g.nx && colour(panel.values[g.index(e, j)]) == Some(c) {
-                    e += 1;
-                }
-                let a = view.map((g.x0 + i as f64 * g.dx(), g.y0 + (j + 1) as f64 * g.dy()));
-                let b = view.map((g.x0 + e as f64 * g.dx(), g.y0 + j as f64 * g.dy()));
-                let cell = Bbox {
-                    x0: a.0,
-                    x1: b.0,
-                    y0: a.1,
-                    y1: b.1,
-                };
-                pen.rect(&cell, rgba(c, 1.0), true, 0)?;
-                i = e;
-            }
-        }
+        // The background where there is no data.
+        fill_cells(pen, view, g, |c| colour(panel.values[c]))?;
         // Rails: dark on a light casing, legible on every colour of the map.
         for rail in self.design.rails() {
             if let Some((a, b)) = line_across(rail.c, rail.e, &view.data) {

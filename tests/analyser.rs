@@ -5,24 +5,9 @@
 //! kappa^-1; near m_i = 0, f_i ~ kappa and the stiffness along leg i ~
 //! kappa^-2).
 
-use isoloci::scenario::Scenario;
-use std::path::PathBuf;
+mod common;
 
-fn run(text: &str) -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("s.toml");
-    std::fs::write(&file, text).unwrap();
-    let s = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
-    let out = dir.path().join("out");
-    let options = isoloci::run::RunOptions {
-        threads: Some(2),
-        progress: &isoloci::progress::Silent,
-    };
-    isoloci::run::run(&s, &out, &options, |_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
-    (dir, out)
-}
-
-const DESIGN: &str = "[design]\nr = 1.0\nl = 2.0\nR = 2.0\n";
+use common::DESIGN;
 
 #[test]
 fn a_simulated_map_agrees_with_the_analytic_one() {
@@ -36,7 +21,7 @@ resolution = 7
 k = 1.0e4
 "
     );
-    let (_tmp, out) = run(&text);
+    let (_tmp, out) = common::run_scenario(&text, 2);
     let csv = std::fs::read_to_string(out.join("m.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -91,7 +76,7 @@ kappa_min = 1.0e-3
 per_decade = 2
 "
     );
-    let (_tmp, out) = run(&text);
+    let (_tmp, out) = common::run_scenario(&text, 2);
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("a.json")).unwrap()).unwrap();
     let walks = json["walks"].as_array().unwrap();
     assert_eq!(walks.len(), 2);

@@ -1,25 +1,10 @@
 //! `sim_probe` and `sim_trajectory` end to end: the files, their columns,
 //! the simulated numbers against the closed-form statics, and bad input.
 
-use isoloci::scenario::Scenario;
+mod common;
+
+use common::DESIGN;
 use isoloci::{Design, Jacobians, Pose, WorkingMode};
-use std::path::PathBuf;
-
-fn run(text: &str) -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("s.toml");
-    std::fs::write(&file, text).unwrap();
-    let s = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
-    let out = dir.path().join("out");
-    let options = isoloci::run::RunOptions {
-        threads: Some(2),
-        progress: &isoloci::progress::Silent,
-    };
-    isoloci::run::run(&s, &out, &options, |_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
-    (dir, out)
-}
-
-const DESIGN: &str = "[design]\nr = 1.0\nl = 2.0\nR = 2.0\n";
 
 #[test]
 fn sim_probe_writes_the_documented_files_and_matches_the_statics() {
@@ -33,7 +18,7 @@ mode = 1
 k = 2.0e4
 "
     );
-    let (_tmp, out) = run(&text);
+    let (_tmp, out) = common::run_scenario(&text, 2);
     let csv = std::fs::read_to_string(out.join("p.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -114,7 +99,7 @@ speed = 0.1
 sim = {{ ramp_time = 0.1, hold = 0.5 }}
 "
     );
-    let (_tmp, out) = run(&text);
+    let (_tmp, out) = common::run_scenario(&text, 2);
     let csv = std::fs::read_to_string(out.join("t.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -163,7 +148,7 @@ fn bad_sim_keys_are_refused_naming_them() {
     let check = |body: &str, fragments: &[&str]| {
         let file = dir.path().join("bad.toml");
         std::fs::write(&file, format!("{DESIGN}[[study]]\nname = \"s\"\n{body}")).unwrap();
-        let e = Scenario::load(&file).expect_err(body).to_string();
+        let e = isoloci::scenario::Scenario::load(&file).expect_err(body).to_string();
         for f in fragments {
             assert!(e.contains(f), "{body}: {e} lacks {f}");
         }

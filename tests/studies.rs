@@ -1,7 +1,9 @@
 //! The issue-3 study kinds end to end on tiny grids: the files each writes,
 //! their formats, and relations the geometry implies between them.
 
-use isoloci::scenario::Scenario;
+mod common;
+
+use common::DESIGN;
 use std::path::{Path, PathBuf};
 
 fn run(text: &str) -> (tempfile::TempDir, PathBuf, serde_json::Value) {
@@ -9,16 +11,7 @@ fn run(text: &str) -> (tempfile::TempDir, PathBuf, serde_json::Value) {
 }
 
 fn run_on(text: &str, threads: usize) -> (tempfile::TempDir, PathBuf, serde_json::Value) {
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("s.toml");
-    std::fs::write(&file, text).unwrap();
-    let s = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
-    let out = dir.path().join("out");
-    let options = isoloci::run::RunOptions {
-        threads: Some(threads),
-        progress: &isoloci::progress::Silent,
-    };
-    isoloci::run::run(&s, &out, &options, |_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
+    let (dir, out) = common::run_scenario(text, threads);
     let summary = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     (dir, out, summary)
 }
@@ -39,8 +32,6 @@ fn col(header: &[String], name: &str) -> usize {
         .position(|h| h == name)
         .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
 }
-
-const DESIGN: &str = "[design]\nr = 1.0\nl = 2.0\nR = 2.0\n";
 
 #[test]
 fn every_new_kind_writes_its_files_and_the_report_shows_every_figure() {

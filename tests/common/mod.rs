@@ -1,0 +1,26 @@
+//! What the end-to-end tests share: running a scenario text into a
+//! temporary folder.
+
+use isoloci::scenario::Scenario;
+use std::path::PathBuf;
+
+/// Writes `text` as a scenario, runs it on `threads` threads into a
+/// temporary folder and returns the folder (kept alive by the guard) and
+/// the run's output directory.
+pub fn run_scenario(text: &str, threads: usize) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("s.toml");
+    std::fs::write(&file, text).unwrap();
+    let s = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
+    let out = dir.path().join("out");
+    let options = isoloci::run::RunOptions {
+        threads: Some(threads),
+        progress: &isoloci::progress::Silent,
+    };
+    isoloci::run::run(&s, &out, &options, |_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
+    (dir, out)
+}
+
+/// The design most tests use: the paper's (R/r = 2, l/r = 2, R as
+/// circumradius).
+pub const DESIGN: &str = "[design]\nr = 1.0\nl = 2.0\nR = 2.0\n";
