@@ -440,7 +440,7 @@ pub struct SimProbeSpec {
     /// Solver and probe settings.
     #[serde(default)]
     pub sim: ProbeKeys,
-    /// Worker threads are the run's; nothing else.
+    /// Read R this way for this study.
     #[serde(default, rename = "R_is")]
     pub r_is: Option<RReading>,
 }
