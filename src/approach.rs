@@ -307,6 +307,11 @@ pub fn approach(
             }
         }
     };
+    if kappa0.is_nan() || kappa0 <= kappa_min {
+        return Err(ApproachError::Invalid(format!(
+            "kappa(Kbar) at the start is {kappa0:.3e}, not above kappa_min = {kappa_min}"
+        )));
+    }
     let singular = at(start, dir, t_end);
     let mut points = Vec::new();
     let mut lo = 0.0;
@@ -338,6 +343,11 @@ pub fn approach(
         let Some((kappa_k, kappa_a, det_a, m)) = eval(design, mode, pose) else {
             break;
         };
+        // Floating point has run out of room between the last point and the
+        // singular end: kappa cannot be placed at the goal any more.
+        if j > 0 && (kappa_k / goal - 1.0).abs() > 1e-3 {
+            break;
+        }
         points.push(ApproachPoint {
             pose,
             kappa_k,

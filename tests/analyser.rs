@@ -65,23 +65,34 @@ k = 1.0e4
 
 #[test]
 fn near_singularities_the_growth_rates_are_the_predicted_ones() {
+    growth_rates_check(1, "", true, 0..2);
+    // Away from theta = 0 the leg's line misses P (k_i != 0): the stiffness
+    // along the leg must still grow as kappa^-2 (with the rotation blocked;
+    // with it free it would stay bounded). Only the serial walk is checked
+    // here: this start's parallel walk is not yet asymptotic between kappa
+    // 1e-2 and 1e-3 (analytic |C| slope -1.88 there), and the parallel
+    // rates are checked above.
+    growth_rates_check(2, "start = [0.05, -0.05, 0.4]\n", false, 1..2);
+}
+
+fn growth_rates_check(mode: u8, extra: &str, wm1_from_o: bool, which: std::ops::Range<usize>) {
     let text = format!(
         "{DESIGN}
 [[study]]
 name = \"a\"
 kind = \"singularity_approach\"
-mode = 1
+mode = {mode}
 k = 1.0e4
 kappa_min = 1.0e-3
 per_decade = 2
-"
+{extra}"
     );
     let (_tmp, out) = common::run_scenario(&text, 2);
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("a.json")).unwrap()).unwrap();
     let walks = json["walks"].as_array().unwrap();
-    assert_eq!(walks.len(), 2);
+    assert_eq!(walks.len(), 2, "{}", json["failed_walks"]);
     let expected = [[-2.0, -1.0], [1.0, -2.0]]; // parallel: |C|, |F|; serial: f_i, leg stiffness
-    for (w, want) in walks.iter().zip(expected) {
+    for (w, want) in walks.iter().zip(expected).skip(which.start).take(which.len()) {
         let growth = w["growth"].as_array().unwrap();
         for (g, want) in growth.iter().zip(want) {
             let a = g["slope_analytic"].as_f64().unwrap();
@@ -110,12 +121,14 @@ per_decade = 2
         }
         assert!(w["frontier_1e-3"].is_null(), "{}", w["frontier_1e-3"]);
     }
-    // The serial walk in WM1 starts beyond the det A = 0 curve.
-    assert!(
-        walks[1]["started_beyond_parallel_crossing_at_distance"]
-            .as_f64()
-            .is_some()
-    );
+    if wm1_from_o {
+        // The serial walk in WM1 from O starts beyond the det A = 0 curve.
+        assert!(
+            walks[1]["started_beyond_parallel_crossing_at_distance"]
+                .as_f64()
+                .is_some()
+        );
+    }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("## Simulation against analysis"));
 }

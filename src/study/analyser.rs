@@ -131,11 +131,23 @@ pub(super) fn sim_map(ctx: &Ctx, s: &SimMapSpec) -> Result<StudyOutput, StudyErr
     for (&c, r) in cells.iter().zip(&results) {
         let ks = sim_kappas(r, ctx.design.char_len());
         let ka = analytic.kappa[c];
+        // With unequal k_i the stiffness estimate is sqrt(kappa(Kbar_x)), not
+        // kappa(Kbar): compare it with its own analytic value.
+        let equal_k = k[0] == k[1] && k[1] == k[2];
+        let reference = [
+            if equal_k {
+                ka
+            } else {
+                r.kappa_kx_sqrt.unwrap_or(f64::NAN)
+            },
+            ka,
+            ka,
+        ];
         if r.converged {
             for m in 0..3 {
                 if let Some(v) = ks[m] {
                     sim[m][c] = v;
-                    err[m][c] = (v - ka).abs();
+                    err[m][c] = (v - reference[m]).abs();
                 }
             }
             force_err[c] = r.forces_rel_err.unwrap_or(f64::NAN);
@@ -300,7 +312,7 @@ pub(super) fn sim_map(ctx: &Ctx, s: &SimMapSpec) -> Result<StudyOutput, StudyErr
     let worst = ["stiffness", "force", "jacobian"]
         .iter()
         .map(|m| overall[m]["max"].as_f64().unwrap_or(f64::NAN))
-        .fold(0.0, f64::max);
+        .fold(f64::NAN, f64::max);
     let summary = format!(
         "{} cells probed, {} unsettled; worst |kappa_sim - kappa| {:.2e} (stiffness {}, force {}, Jacobian {})",
         cells.len(),
@@ -325,8 +337,8 @@ pub(super) fn sim_map(ctx: &Ctx, s: &SimMapSpec) -> Result<StudyOutput, StudyErr
         range: format!(
             "{} cells, analytic kappa {:.1e}..{:.2}",
             cells.len(),
-            cells.iter().map(|&c| analytic.kappa[c]).fold(f64::INFINITY, f64::min),
-            cells.iter().map(|&c| analytic.kappa[c]).fold(0.0, f64::max)
+            cells.iter().map(|&c| analytic.kappa[c]).fold(f64::NAN, f64::min),
+            cells.iter().map(|&c| analytic.kappa[c]).fold(f64::NAN, f64::max)
         ),
         worst: format!(
             "|Δkappa| ≤ {:.1e}; F rel. err ≤ {}",
@@ -399,17 +411,25 @@ pub(super) fn singularity_approach(ctx: &Ctx, s: &ApproachSpec) -> Result<StudyO
         }
     };
     let leg = s.leg - 1;
-    let walks: Vec<(String, Approach)> = [
+    // A walk that cannot be built is reported, and the other still runs.
+    let mut walks: Vec<(String, Approach)> = Vec::new();
+    let mut failed: Vec<(String, String)> = Vec::new();
+    for (name, target, dir) in [
         ("parallel".to_string(), Target::Parallel, s.direction),
         (format!("serial_leg{}", s.leg), Target::Serial { leg }, None),
-    ]
-    .into_iter()
-    .map(|(name, target, dir)| {
-        approach(d, s.mode, start, target, dir, s.kappa_min, s.per_decade)
-            .map(|a| (name.clone(), a))
-            .map_err(|e| StudyError::Invalid(format!("{name} approach: {e}")))
-    })
-    .collect::<Result<_, _>>()?;
+    ] {
+        match approach(d, s.mode, start, target, dir, s.kappa_min, s.per_decade) {
+            Ok(a) => walks.push((name, a)),
+            Err(e) => failed.push((name, e.to_string())),
+        }
+    }
+    if walks.is_empty() {
+        let why: Vec<String> = failed.iter().map(|(n, e)| format!("{n}: {e}")).collect();
+        return Err(StudyError::Invalid(format!(
+            "no walk could be built ({})",
+            why.join("; ")
+        )));
+    }
 
     let mut csv = Csv::new(&[
         "approach",
@@ -459,17 +479,20 @@ pub(super) fn singularity_approach(ctx: &Ctx, s: &ApproachSpec) -> Result<StudyO
                 .or_else(|_| d.inverse(walk.points.last().map_or(start, |p| p.pose), s.mode));
             q.map(|q| q.l[leg] / q.l[leg].norm()).ok()
         };
+        let serial = matches!(walk.target, Target::Serial { .. });
         let leg_stiffness = |c: &Rows| -> f64 {
-            // Cartesian stiffness along the leg: u^T K_x u with K_x = C^-1
-            // restricted to translations (rotation free).
-            let Some(u) = u else { return f64::NAN };
-            let cm = mat(c);
-            let ctt = cm.fixed_view::<2, 2>(0, 0).into_owned();
-            // Pure translation stiffness with the rotation free: (C_tt)^-1.
-            ctt.try_inverse()
-                .map_or(f64::NAN, |kt| (u.transpose() * kt * u)[(0, 0)])
+            // Cartesian stiffness along the leg, the platform's rotation
+            // blocked: [u, 0]ᵀ·K_x·[u, 0] with K_x = C⁻¹. It grows as
+            // k_i·(l_i·u)²/m_i²; with the rotation free it would stay bounded
+            // wherever the leg's line misses P. Meaningless on a parallel walk.
+            let Some(u) = u.filter(|_| serial) else { return f64::NAN };
+            mat(c).try_inverse().map_or(f64::NAN, |kx| {
+                let v = nalgebra::Vector3::new(u.x, u.y, 0.0);
+                (v.transpose() * kx * v)[(0, 0)]
+            })
         };
-        let row_norm = |f: &Rows| (f[leg][0].powi(2) + f[leg][1].powi(2) + f[leg][2].powi(2)).sqrt();
+        // |f_i| per unit normalised wrench: row i of F·T (N/N throughout).
+        let row_norm = |f: &Rows| (f[leg][0].powi(2) + f[leg][1].powi(2) + (f[leg][2] * d.char_len()).powi(2)).sqrt();
         let mut pts = Vec::new();
         for (p, r) in walk.points.iter().zip(&results) {
             let ks = sim_kappas(r, d.char_len())[0];
@@ -607,7 +630,7 @@ pub(super) fn singularity_approach(ctx: &Ctx, s: &ApproachSpec) -> Result<StudyO
                     .iter()
                     .filter(|r| r.converged)
                     .filter_map(|r| r.compliance_rel_err)
-                    .fold(0.0, f64::max)
+                    .fold(f64::NAN, f64::max)
             ),
             frontier: format!(
                 "error > 1e-3 {}; > 1e-1 {}; {}",

@@ -132,8 +132,13 @@ pub(super) fn probe_study(ctx: &Ctx, s: &SimProbeSpec) -> Result<StudyOutput, St
     csv.write(&ctx.dir.join(&csv_name))?;
     write_json(&ctx.dir.join(&json_name), &entries)?;
     let settled = results.iter().filter(|r| r.converged).count();
-    let worst =
-        |f: fn(&ProbeResult) -> Option<f64>| results.iter().filter(|r| r.converged).filter_map(f).fold(0.0, f64::max);
+    let worst = |f: fn(&ProbeResult) -> Option<f64>| {
+        results
+            .iter()
+            .filter(|r| r.converged)
+            .filter_map(f)
+            .fold(f64::NAN, f64::max)
+    };
     let summary = format!(
         "{settled} of {} probes settled; worst compliance error {:.2e}, force error {:.2e}, |kappa_sim - kappa| {:.2e}",
         results.len(),
@@ -158,8 +163,8 @@ pub(super) fn probe_study(ctx: &Ctx, s: &SimProbeSpec) -> Result<StudyOutput, St
         range: format!(
             "{} poses, kappa(Kbar) {:.1e}..{:.2}",
             results.len(),
-            settled_k.iter().copied().fold(f64::INFINITY, f64::min),
-            settled_k.iter().copied().fold(0.0, f64::max)
+            settled_k.iter().copied().fold(f64::NAN, f64::min),
+            settled_k.iter().copied().fold(f64::NAN, f64::max)
         ),
         worst: format!(
             "compliance {:.1e}, forces {:.1e}, |Δkappa| {:.1e}",
@@ -198,13 +203,16 @@ pub(super) fn assess(design: &Design, mode: WorkingMode, traj: &Trajectory) -> V
                 min_kappa = k;
                 min_kappa_t = r.t;
             }
+            // Sign changes between the last non-zero values.
             let det = j.det_a();
-            if let Some(prev) = last_det
-                && prev.signum() != det.signum()
-            {
-                det_sign_changes.push(r.t);
+            if det != 0.0 && det.is_finite() {
+                if let Some(prev) = last_det
+                    && prev.signum() != det.signum()
+                {
+                    det_sign_changes.push(r.t);
+                }
+                last_det = Some(det);
             }
-            last_det = Some(det);
             min_m = min_m.min(j.m.iter().fold(f64::INFINITY, |a, m| a.min(m.abs())));
         }
     }
@@ -213,7 +221,7 @@ pub(super) fn assess(design: &Design, mode: WorkingMode, traj: &Trajectory) -> V
         .iter()
         .flat_map(|r| r.forces.iter().map(|f| f.abs()))
         .filter(|f| f.is_finite())
-        .fold(0.0, f64::max);
+        .fold(f64::NAN, f64::max);
     let final_state = traj.rows.last().map(|last| {
         let (sim, cmd) = (last.pose, last.commanded);
         let dist = |a: Pose, b: Pose| {
@@ -227,10 +235,19 @@ pub(super) fn assess(design: &Design, mode: WorkingMode, traj: &Trajectory) -> V
                 .min_by(|a, b| dist(a.1.pose, p).total_cmp(&dist(b.1.pose, p)))
                 .map(|(i, s)| (i, *s))
         };
-        let sim_sol = nearest(sim);
-        // The assembly mode the commanded final pose belongs to, for the
-        // same joint coordinates: the one the analysis expects.
+        // The simulated pose and the commanded one, each matched to the
+        // nearest assembly mode of the final (simulated) joint coordinates:
+        // the mechanism stayed on the commanded branch if both match the same
+        // solution (or two that coincide, as at a serial singularity, where
+        // the direct kinematics has a double root).
+        let finite = sim.x.is_finite() && sim.y.is_finite() && sim.theta.is_finite();
+        let sim_sol = if finite { nearest(sim) } else { None };
+        let cmd_sol = nearest(cmd);
         let cmd_j = design.jacobians_at(cmd, mode);
+        let same = match (sim_sol, cmd_sol) {
+            (Some((i, a)), Some((j, b))) => Some(i == j || dist(a.pose, b.pose) < 1e-6 * design.scale()),
+            _ => None,
+        };
         json!({
             "t": last.t,
             "pose": [sim.x, sim.y, sim.theta],
@@ -242,15 +259,12 @@ pub(super) fn assess(design: &Design, mode: WorkingMode, traj: &Trajectory) -> V
                 "solution": i + 1, "pose": [s.pose.x, s.pose.y, s.pose.theta], "mode": s.mode,
                 "det_A": s.det_a, "distance_to_simulated_pose": dist(s.pose, sim),
             })),
+            "commanded_assembly": cmd_sol.as_ref().map(|(i, s)| json!({
+                "solution": i + 1, "mode": s.mode, "det_A": s.det_a, "distance_to_commanded_pose": dist(s.pose, cmd),
+            })),
             "commanded_det_A": cmd_j.map(|j| j.det_a()),
-            // A leg at its serial singularity (|m_i| < 1e-6·l) belongs to
-            // both signs: it does not count against the commanded mode.
             "legs_at_serial_singularity": sim_sol.as_ref().map(|(_, s)| (0..3).filter(|&i| s.m[i].abs() < 1e-6 * design.l()).map(|i| i + 1).collect::<Vec<_>>()),
-            "same_assembly_as_commanded": sim_sol.as_ref().zip(cmd_j).map(|((_, s), j)| {
-                let signs = mode.signs();
-                (0..3).all(|i| s.m[i].abs() < 1e-6 * design.l() || s.m[i].signum() == signs[i])
-                    && s.det_a.signum() == j.det_a().signum()
-            }),
+            "same_assembly_as_commanded": same,
         })
     });
     json!({
@@ -403,7 +417,8 @@ pub(super) fn trajectory_study(ctx: &Ctx, s: &SimTrajectorySpec) -> Result<Study
         frontier: match (traj.status, fin["same_assembly_as_commanded"].as_bool()) {
             (TrajectoryStatus::Diverged, _) => format!("diverged: {}", traj.message.clone().unwrap_or_default()),
             (_, Some(false)) => "ends in another assembly mode than commanded".into(),
-            _ => "completed in the commanded assembly mode".into(),
+            (_, Some(true)) => "completed in the commanded assembly mode".into(),
+            (_, None) => "completed; final assembly mode unknown (no direct-kinematics match)".into(),
         },
     }];
     Ok(StudyOutput {
