@@ -60,13 +60,12 @@ pub enum RunError {
     #[error(transparent)]
     Io(#[from] IoError),
     /// A study failed.
-    #[error("study {name:?}: {source}")]
+    #[error("study {name:?}: {why}")]
     Study {
         /// Its name.
         name: String,
-        /// Why.
-        #[source]
-        source: StudyError,
+        /// Why (shown in the message, so not also chained as a source).
+        why: StudyError,
     },
 }
 
@@ -91,9 +90,9 @@ pub fn run(
             threads: options.threads,
             progress: options.progress,
         };
-        let output = run_study(&ctx, spec).map_err(|source| RunError::Study {
+        let output = run_study(&ctx, spec).map_err(|why| RunError::Study {
             name: spec.name().to_string(),
-            source,
+            why,
         })?;
         studies.push(StudyRecord {
             name: spec.name().to_string(),

@@ -366,3 +366,35 @@ fn indices_reports_the_convergence_check() {
         &["--resolution"],
     );
 }
+
+#[test]
+fn a_path_out_of_the_workspace_fails_the_run_once_clearly() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(
+        dir.path(),
+        "t.toml",
+        &format!(
+            "{DESIGN}[[study]]\nname = \"t\"\nkind = \"sim_trajectory\"\nmode = 1\nsegment = {{ from = [0.0, 0.0, 0.0], to = [0.0, 3.0, 0.0] }}\n"
+        ),
+    );
+    let out_dir = dir.path().join("out");
+    let out = isoloci()
+        .args([
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    // Named study, the time and pose where the path fails, said once.
+    assert!(
+        err.contains("study \"t\"") && err.contains("serial singularity at t ="),
+        "{err}"
+    );
+    assert_eq!(err.matches("serial singularity").count(), 1, "{err}");
+    assert!(!out_dir.exists(), "a failed run left {}", out_dir.display());
+}
