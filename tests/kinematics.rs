@@ -150,10 +150,16 @@ proptest! {
         let wd = Vector3::from(wdir);
         prop_assume!(wd.norm() > 0.1);
         let x0 = Vector3::new(pose.x, pose.y, pose.theta);
+        // The central difference of the energy has an error of h²/6 times
+        // its third derivative, which does not depend on the load (k·K·K',
+        // up to ~1e7 here, so ~1e-6 N): measure it at the unloaded pose,
+        // where the exact gradient is 0, and take it out (it varies by
+        // O(|dx|) over the displacement, far below the residual).
+        let floor = energy_grad(x0, Vector3::zeros()).unwrap();
         let mut rel = Vec::new();
         for scale in [1e1, 1e0] {
             let w = wd * scale;
-            let g = energy_grad(x0 + st.displacement(w), w).unwrap();
+            let g = energy_grad(x0 + st.displacement(w), w).unwrap() - floor;
             rel.push(g.norm() / w.norm());
         }
         prop_assert!(rel[1] < 0.2 * rel[0] || rel[1] < 1e-9, "gradient residual did not scale as |w|: {rel:?}");
