@@ -669,6 +669,23 @@ pub(super) fn singularity_approach(ctx: &Ctx, s: &ApproachSpec) -> Result<StudyO
                 })
                 .collect(),
         });
+        if results.iter().any(|r| !r.converged && r.compliance_rel_err.is_some()) {
+            // What the probes that did not settle still measured.
+            err_series.push(Series {
+                name: format!("{name}: compliance, not settled"),
+                x: walk.points.iter().map(|p| p.kappa_k).collect(),
+                y: results
+                    .iter()
+                    .map(|r| {
+                        if r.converged {
+                            f64::NAN
+                        } else {
+                            r.compliance_rel_err.unwrap_or(f64::NAN)
+                        }
+                    })
+                    .collect(),
+            });
+        }
         out_walks.push(json!({
             "approach": name, "target": walk.target, "start": [walk.start.x, walk.start.y, walk.start.theta],
             "started_beyond_parallel_crossing_at_distance": walk.parallel_crossing,
@@ -687,6 +704,22 @@ pub(super) fn singularity_approach(ctx: &Ctx, s: &ApproachSpec) -> Result<StudyO
     )?;
     files.push(csv_name);
     files.push(json_name);
+    // The frontier thresholds, as flat lines across the walked range.
+    let all_k: Vec<f64> = walks
+        .iter()
+        .flat_map(|(_, w)| w.points.iter().map(|p| p.kappa_k))
+        .collect();
+    let (k_lo, k_hi) = (
+        all_k.iter().copied().fold(f64::NAN, f64::min),
+        all_k.iter().copied().fold(f64::NAN, f64::max),
+    );
+    for t in FRONTIERS {
+        err_series.push(Series {
+            name: format!("threshold {t:.0e}"),
+            x: vec![k_lo, k_hi],
+            y: vec![t, t],
+        });
+    }
     let title = format!(
         "Simulated against analytic statics near singularities, {} — {}",
         s.mode,
