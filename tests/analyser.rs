@@ -132,3 +132,31 @@ per_decade = 2
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("## Simulation against analysis"));
 }
+
+#[test]
+fn a_walk_that_cannot_be_built_is_reported_and_the_other_still_runs() {
+    // From (0, 1.95) along +x at theta = 0 no det A = 0 lies before the
+    // workspace ends; the serial walk of leg 1 (m_1 = 0 at y = 2) exists.
+    let text = format!(
+        "{DESIGN}
+[[study]]
+name = \"a\"
+kind = \"singularity_approach\"
+mode = 1
+k = 1.0e4
+kappa_min = 1.0e-2
+per_decade = 1
+direction = [1.0, 0.0]
+start = [0.0, 1.95, 0.0]
+"
+    );
+    let (_tmp, out) = common::run_scenario(&text, 2);
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("a.json")).unwrap()).unwrap();
+    let failed = json["failed_walks"].as_array().unwrap();
+    assert_eq!(failed.len(), 1, "{json}");
+    assert_eq!(failed[0]["approach"], "parallel");
+    assert_eq!(json["walks"].as_array().unwrap().len(), 1);
+    assert_eq!(json["walks"][0]["approach"], "serial_leg1");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("parallel walk could not be built"), "{report}");
+}

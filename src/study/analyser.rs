@@ -698,10 +698,14 @@ pub(super) fn singularity_approach(ctx: &Ctx, s: &ApproachSpec) -> Result<StudyO
     let csv_name = format!("{}.csv", s.name);
     csv.write(&ctx.dir.join(&csv_name))?;
     let json_name = format!("{}.json", s.name);
+    let failed_json: Vec<Value> = failed.iter().map(|(n, e)| json!({"approach": n, "error": e})).collect();
     write_json(
         &ctx.dir.join(&json_name),
-        &json!({"mode": s.mode, "k": k, "settings": settings, "walks": out_walks}),
+        &json!({"mode": s.mode, "k": k, "settings": settings, "walks": out_walks, "failed_walks": failed_json}),
     )?;
+    for (n, e) in &failed {
+        report += &format!("**The {n} walk could not be built:** {e}.\n\n");
+    }
     files.push(csv_name);
     files.push(json_name);
     // The frontier thresholds, as flat lines across the walked range.
