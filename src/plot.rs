@@ -264,25 +264,7 @@ pub fn curves(
     markers: &[Marker],
     stem: &Path,
 ) -> Result<Vec<PathBuf>, PlotError> {
-    for s in series {
-        if s.x.len() != s.y.len() {
-            return Err(PlotError(format!(
-                "curves: series {:?} has {} x values but {} y values",
-                s.name,
-                s.x.len(),
-                s.y.len()
-            )));
-        }
-    }
-    let fig = CurvesFigure {
-        series,
-        x_label,
-        y_label,
-        title,
-        markers,
-        log: (false, false),
-    };
-    render(&fig, stem)
+    curves_log(series, x_label, y_label, title, markers, (false, false), stem)
 }
 
 /// [`curves`] with logarithmic axes where `log = (x, y)` says so: points

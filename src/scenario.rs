@@ -1108,34 +1108,12 @@ fn validate_study(s: &StudySpec) -> Result<(), (&'static str, String)> {
                     "expected exactly one of segment = { from = [x, y, theta], to = [x, y, theta] }, circle = { centre = [x, y], radius = R, ... } or waypoints = [[x, y, theta], ...]".into(),
                 ));
             };
-            let bad_pose = |p: &Pose| !(p.x.is_finite() && p.y.is_finite() && p.theta.is_finite());
-            match &path {
-                SimPath::Segment { from, to } if bad_pose(from) || bad_pose(to) => {
-                    return Err(("segment", "from and to must be finite [x, y, theta]".into()));
-                }
-                SimPath::Circle {
-                    centre,
-                    radius,
-                    start,
-                    sweep,
-                    theta,
-                } if !(finite_all(centre)
-                    && radius.is_finite()
-                    && *radius > 0.0
-                    && start.is_finite()
-                    && sweep.is_finite()
-                    && theta.is_finite()) =>
-                {
-                    return Err((
-                        "circle",
-                        "expected finite centre, start, sweep and theta, and radius > 0 (m, rad)".into(),
-                    ));
-                }
-                SimPath::Waypoints { poses } if poses.len() < 2 || poses.iter().any(bad_pose) => {
-                    return Err(("waypoints", "expected at least two finite [x, y, theta]".into()));
-                }
-                _ => {}
-            }
+            let key = match path {
+                SimPath::Segment { .. } => "segment",
+                SimPath::Circle { .. } => "circle",
+                SimPath::Waypoints { .. } => "waypoints",
+            };
+            path.check().map_err(|e| (key, e.to_string()))?;
             let ts = t.settings();
             ts.sim.validate().map_err(sim_key)?;
             for (k, v) in [("sim", ts.ramp_time), ("sim", ts.hold)] {

@@ -272,48 +272,63 @@ impl Timed {
 }
 
 /// The timed pieces of a path, or why the path is refused.
+impl Path {
+    /// Checks that the path can be timed: finite poses, a positive radius,
+    /// at least two waypoints.
+    pub fn check(&self) -> Result<(), SimError> {
+        let bad = |value: String, expected: &str| {
+            Err(SimError::BadPath {
+                value,
+                expected: expected.into(),
+            })
+        };
+        let finite = |p: &Pose| p.x.is_finite() && p.y.is_finite() && p.theta.is_finite();
+        match self {
+            Path::Segment { from, to } if !finite(from) || !finite(to) => {
+                bad(format!("segment {from:?} -> {to:?}"), "finite poses")
+            }
+            Path::Circle {
+                centre,
+                radius,
+                start,
+                sweep,
+                theta,
+            } if !centre.iter().chain([start, sweep, theta]).all(|v| v.is_finite())
+                || !radius.is_finite()
+                || *radius <= 0.0 =>
+            {
+                bad(
+                    format!("circle centre {centre:?}, radius {radius}, start {start}, sweep {sweep}, theta {theta}"),
+                    "finite numbers and a radius > 0 (m)",
+                )
+            }
+            Path::Waypoints { poses } if poses.len() < 2 || !poses.iter().all(finite) => {
+                bad(format!("{} waypoints", poses.len()), "at least two finite poses")
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 fn plan(path: &Path, design: &Design, speed: f64, ramp: f64) -> Result<Vec<Timed>, SimError> {
-    let bad = |value: String, expected: &str| SimError::BadPath {
-        value,
-        expected: expected.into(),
-    };
-    let finite = |p: &Pose| p.x.is_finite() && p.y.is_finite() && p.theta.is_finite();
+    path.check()?;
     let cl = design.char_len();
     let pieces: Vec<Piece> = match path {
-        Path::Segment { from, to } => {
-            if !finite(from) || !finite(to) {
-                return Err(bad(format!("segment {from:?} -> {to:?}"), "finite poses"));
-            }
-            vec![Piece::Line { from: *from, to: *to }]
-        }
+        Path::Segment { from, to } => vec![Piece::Line { from: *from, to: *to }],
         Path::Circle {
             centre,
             radius,
             start,
             sweep,
             theta,
-        } => {
-            let finite_numbers = centre.iter().chain([start, sweep, theta]).all(|v| v.is_finite());
-            if !finite_numbers || !radius.is_finite() || *radius <= 0.0 {
-                return Err(bad(
-                    format!("circle centre {centre:?}, radius {radius}, start {start}, sweep {sweep}, theta {theta}"),
-                    "finite numbers and a radius > 0 (m)",
-                ));
-            }
-            vec![Piece::Arc {
-                centre: *centre,
-                radius: *radius,
-                start: *start,
-                sweep: *sweep,
-                theta: *theta,
-            }]
-        }
-        Path::Waypoints { poses } => {
-            if poses.len() < 2 || !poses.iter().all(finite) {
-                return Err(bad(format!("{} waypoints", poses.len()), "at least two finite poses"));
-            }
-            poses.windows(2).map(|w| Piece::Line { from: w[0], to: w[1] }).collect()
-        }
+        } => vec![Piece::Arc {
+            centre: *centre,
+            radius: *radius,
+            start: *start,
+            sweep: *sweep,
+            theta: *theta,
+        }],
+        Path::Waypoints { poses } => poses.windows(2).map(|w| Piece::Line { from: w[0], to: w[1] }).collect(),
     };
     let mut t0 = 0.0;
     let mut timed = Vec::with_capacity(pieces.len());

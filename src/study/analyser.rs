@@ -35,7 +35,7 @@ fn mat(r: &Rows) -> Matrix3<f64> {
 /// The three simulated kappa(Kbar) of a probe: stiffness, force, Jacobian.
 pub(super) fn sim_kappas(r: &ProbeResult, char_len: f64) -> [Option<f64>; 3] {
     let t = Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 1.0, char_len));
-    let stiffness = r.compliance_sim.map(|c| kappa(&(t * mat(&c) * t)).sqrt());
+    let stiffness = r.kappa_k_sim; // sqrt(kappa(T·C_sim·T)), computed by the probe
     let force = r.forces_sim.map(|f| kappa(&(mat(&f) * t)));
     let jacobian = r.jacobian_sim.map(|j| kappa(&(t * mat(&j))));
     [stiffness, force, jacobian]
@@ -359,6 +359,23 @@ pub(super) fn sim_map(ctx: &Ctx, s: &SimMapSpec) -> Result<StudyOutput, StudyErr
     })
 }
 
+/// The quantities whose growth near a singularity the statics predict, at
+/// one point of a walk: `[analytic, simulated]` each.
+#[derive(Debug, Clone, Copy)]
+struct Quantities {
+    /// |C| (Frobenius).
+    c: [Option<f64>; 2],
+    /// |F| (Frobenius).
+    f: [Option<f64>; 2],
+    /// |row i of F·T|: force of the walked leg per unit normalised wrench.
+    f_leg: [Option<f64>; 2],
+    /// Stiffness along the walked leg, rotation blocked (serial walks).
+    k_leg: [Option<f64>; 2],
+}
+
+/// Selects one quantity of a point.
+type Pick = fn(&Quantities) -> [Option<f64>; 2];
+
 /// Least-squares slope of log|y| against log x over the points with x <= x_max.
 fn slope(points: &[(f64, f64)], x_max: f64) -> Option<f64> {
     let pts: Vec<(f64, f64)> = points
@@ -465,6 +482,8 @@ pub(super) fn singularity_approach(ctx: &Ctx, s: &ApproachSpec) -> Result<StudyO
         s.name, start.x, start.y, start.theta, s.mode, k, s.leg, s.leg, s.per_decade, s.kappa_min
     );
     let mut err_series = Vec::new();
+    // Growth of the quantities the paper names, analytic against simulated.
+    let mut growth_series = Vec::new();
     let mut table = String::from(
         "| approach | start kappa | points | settled | compliance error > 1e-3 | compliance error > 1e-1 | growth | analytic slope | simulated slope |\n|---|---|---|---|---|---|---|---|---|\n",
     );
@@ -493,17 +512,23 @@ pub(super) fn singularity_approach(ctx: &Ctx, s: &ApproachSpec) -> Result<StudyO
         };
         // |f_i| per unit normalised wrench: row i of F·T (N/N throughout).
         let row_norm = |f: &Rows| (f[leg][0].powi(2) + f[leg][1].powi(2) + (f[leg][2] * d.char_len()).powi(2)).sqrt();
+        // The quantities whose growth the statics predict, once per point:
+        // [analytic, simulated] each.
+        let norm = |m: &Rows| mat(m).norm();
+        let pair =
+            |an: Option<Rows>, sim: Option<Rows>, f: &dyn Fn(&Rows) -> f64| [an.map(|m| f(&m)), sim.map(|m| f(&m))];
+        let quantities: Vec<Quantities> = results
+            .iter()
+            .map(|r| Quantities {
+                c: pair(r.compliance, r.compliance_sim, &norm),
+                f: pair(r.forces, r.forces_sim, &norm),
+                f_leg: pair(r.forces, r.forces_sim, &row_norm),
+                k_leg: pair(r.compliance, r.compliance_sim, &leg_stiffness),
+            })
+            .collect();
         let mut pts = Vec::new();
-        for (p, r) in walk.points.iter().zip(&results) {
-            let ks = sim_kappas(r, d.char_len())[0];
-            let cn = r.compliance.map(|c| mat(&c).norm());
-            let cns = r.compliance_sim.map(|c| mat(&c).norm());
-            let fnm = r.forces.map(|f| mat(&f).norm());
-            let fns = r.forces_sim.map(|f| mat(&f).norm());
-            let fl = r.forces.map(|f| row_norm(&f));
-            let fls = r.forces_sim.map(|f| row_norm(&f));
-            let ls = r.compliance.map(|c| leg_stiffness(&c));
-            let lss = r.compliance_sim.map(|c| leg_stiffness(&c));
+        for ((p, r), q) in walk.points.iter().zip(&results).zip(&quantities) {
+            let ks = r.kappa_k_sim;
             csv.row(&[
                 name.clone(),
                 num(p.pose.x),
@@ -516,69 +541,64 @@ pub(super) fn singularity_approach(ctx: &Ctx, s: &ApproachSpec) -> Result<StudyO
                 num(p.m[0]),
                 num(p.m[1]),
                 num(p.m[2]),
-                opt(cn),
-                opt(cns),
+                opt(q.c[0]),
+                opt(q.c[1]),
                 opt(r.compliance_rel_err),
-                opt(fnm),
-                opt(fns),
+                opt(q.f[0]),
+                opt(q.f[1]),
                 opt(r.forces_rel_err),
-                opt(fl),
-                opt(fls),
-                opt(ls),
-                opt(lss),
+                opt(q.f_leg[0]),
+                opt(q.f_leg[1]),
+                opt(q.k_leg[0]),
+                opt(q.k_leg[1]),
                 r.steps.to_string(),
                 flag(r.converged),
                 format!("{:?}", r.status).to_lowercase(),
             ]);
             pts.push(json!({"pose": [p.pose.x, p.pose.y, p.pose.theta], "distance": p.distance, "kappa_K": p.kappa_k,
-                "kappa_K_sim": ks, "det_A": p.det_a, "m": p.m, "compliance_norm": cn, "compliance_norm_sim": cns,
-                "compliance_rel_err": r.compliance_rel_err, "force_norm": fnm, "force_norm_sim": fns, "force_rel_err": r.forces_rel_err,
-                "f_leg_norm": fl, "f_leg_norm_sim": fls, "leg_stiffness": ls, "leg_stiffness_sim": lss,
+                "kappa_K_sim": ks, "det_A": p.det_a, "m": p.m, "compliance_norm": q.c[0], "compliance_norm_sim": q.c[1],
+                "compliance_rel_err": r.compliance_rel_err, "force_norm": q.f[0], "force_norm_sim": q.f[1], "force_rel_err": r.forces_rel_err,
+                "f_leg_norm": q.f_leg[0], "f_leg_norm_sim": q.f_leg[1], "leg_stiffness": q.k_leg[0], "leg_stiffness_sim": q.k_leg[1],
                 "steps": r.steps, "converged": r.converged, "status": r.status, "message": r.message}));
         }
         let walk_pts: Vec<(f64, &ProbeResult)> = walk.points.iter().map(|p| p.kappa_k).zip(&results).collect();
         let fr: Vec<Option<f64>> = FRONTIERS.iter().map(|&t| frontier(&walk_pts, t)).collect();
         let unsettled = unsettled_from(&walk_pts);
         // Growth rates against kappa in the asymptotic regime, analytic and
-        // simulated (settled probes only).
-        let series = |f: &dyn Fn(&ProbeResult) -> Option<f64>, sim_only: bool| -> Vec<(f64, f64)> {
-            walk.points
-                .iter()
-                .zip(&results)
-                .filter(|(_, r)| !sim_only || r.converged)
-                .filter_map(|(p, r)| f(r).map(|v| (p.kappa_k, v)))
-                .collect()
-        };
-        let growth: Vec<(&str, Option<f64>, Option<f64>)> = if matches!(walk.target, Target::Parallel) {
-            vec![
-                (
-                    "|C| (compliance)",
-                    slope(&series(&|r| r.compliance.map(|c| mat(&c).norm()), false), ASYMPTOTIC),
-                    slope(&series(&|r| r.compliance_sim.map(|c| mat(&c).norm()), true), ASYMPTOTIC),
-                ),
-                (
-                    "|F| (actuator forces)",
-                    slope(&series(&|r| r.forces.map(|f| mat(&f).norm()), false), ASYMPTOTIC),
-                    slope(&series(&|r| r.forces_sim.map(|f| mat(&f).norm()), true), ASYMPTOTIC),
-                ),
+        // simulated (settled probes only); and their curves for the plot.
+        let picks: [(&str, &str, Pick); 2] = if serial {
+            [
+                ("|f_i| per unit wrench", "|f_i| per unit wrench", |q| q.f_leg),
+                ("stiffness along leg i", "stiffness along leg (N/m)", |q| q.k_leg),
             ]
         } else {
-            vec![
-                (
-                    "|f_i| per unit wrench",
-                    slope(&series(&|r| r.forces.map(|f| row_norm(&f)), false), ASYMPTOTIC),
-                    slope(&series(&|r| r.forces_sim.map(|f| row_norm(&f)), true), ASYMPTOTIC),
-                ),
-                (
-                    "stiffness along leg i",
-                    slope(&series(&|r| r.compliance.map(|c| leg_stiffness(&c)), false), ASYMPTOTIC),
-                    slope(
-                        &series(&|r| r.compliance_sim.map(|c| leg_stiffness(&c)), true),
-                        ASYMPTOTIC,
-                    ),
-                ),
+            [
+                ("|C| (compliance)", "|C| (m/N)", |q| q.c),
+                ("|F| (actuator forces)", "|F| (N/N)", |q| q.f),
             ]
         };
+        let x: Vec<f64> = walk.points.iter().map(|p| p.kappa_k).collect();
+        let mut growth: Vec<(&str, Option<f64>, Option<f64>)> = Vec::new();
+        for (what, label, pick) in picks {
+            let fit = |side: usize| -> Option<f64> {
+                let pts: Vec<(f64, f64)> = x
+                    .iter()
+                    .zip(&quantities)
+                    .zip(&results)
+                    .filter(|(_, r)| side == 0 || r.converged)
+                    .filter_map(|((&k, q), _)| pick(q)[side].map(|v| (k, v)))
+                    .collect();
+                slope(&pts, ASYMPTOTIC)
+            };
+            growth.push((what, fit(0), fit(1)));
+            for (side, tag) in [(0, "analytic"), (1, "sim")] {
+                growth_series.push(Series {
+                    name: format!("{name}: {label}, {tag}"),
+                    x: x.clone(),
+                    y: quantities.iter().map(|q| pick(q)[side].unwrap_or(f64::NAN)).collect(),
+                });
+            }
+        }
         let settled = results.iter().filter(|r| r.converged).count();
         let fmt_fr = |f: &Option<f64>| match f {
             None => format!(
@@ -741,34 +761,6 @@ pub(super) fn singularity_approach(ctx: &Ctx, s: &ApproachSpec) -> Result<StudyO
         ),
         ctx.dir,
     )?);
-    // Growth of the quantities the paper names, analytic (lines) against
-    // simulated (the same, settled points).
-    let mut growth_series = Vec::new();
-    for ((name, walk), w) in walks.iter().zip(&out_walks) {
-        let pts = w["points"].as_array().cloned().unwrap_or_default();
-        let x: Vec<f64> = walk.points.iter().map(|p| p.kappa_k).collect();
-        let get = |key: &str| -> Vec<f64> { pts.iter().map(|p| p[key].as_f64().unwrap_or(f64::NAN)).collect() };
-        let keys: [(&str, &str); 2] = if matches!(walk.target, Target::Parallel) {
-            [("compliance_norm", "|C| (m/N)"), ("force_norm", "|F| (N/N)")]
-        } else {
-            [
-                ("f_leg_norm", "|f_i| per unit wrench"),
-                ("leg_stiffness", "stiffness along leg (N/m)"),
-            ]
-        };
-        for (key, label) in keys {
-            growth_series.push(Series {
-                name: format!("{name}: {label}, analytic"),
-                x: x.clone(),
-                y: get(key),
-            });
-            growth_series.push(Series {
-                name: format!("{name}: {label}, sim"),
-                x: x.clone(),
-                y: get(&format!("{key}_sim")),
-            });
-        }
-    }
     let gtitle = format!("Growth near singularities, {} (analytic and simulated)", s.mode);
     files.extend(written(
         plot::curves_log(

@@ -101,27 +101,23 @@ fn write_map(ctx: &Ctx, name: &str, map: &KappaMap) -> Result<Vec<String>, Study
 
 fn describe(map: &KappaMap) -> String {
     match map.best() {
-        Some((p, k)) => format!(
-            "max {:.6} at (x, y, theta) = ({:.4}, {:.4}, {:.4}); mean {:.6} over {} reachable cells",
-            k,
-            p.x,
-            p.y,
-            p.theta,
-            meta(map).mean_kappa,
-            meta(map).reachable_cells
-        ),
+        Some((p, k)) => {
+            let m = meta(map);
+            format!(
+                "max {:.6} at (x, y, theta) = ({:.4}, {:.4}, {:.4}); mean {:.6} over {} reachable cells",
+                k, p.x, p.y, p.theta, m.mean_kappa, m.reachable_cells
+            )
+        }
         None => "no reachable cell".into(),
     }
 }
 
-pub(super) fn kappa_map(ctx: &Ctx, s: &KappaMapSpec) -> Result<StudyOutput, StudyError> {
-    let grid = grid_for(ctx.design, s.bounds, s.resolution);
-    let set = star_map(ctx, &s.name, s.mode, grid, &[s.matrix], s.samples)?;
-    let map = &set.maps[s.matrix.slot()];
-    let files = write_map(ctx, &s.name, map)?;
+/// A single-map study's files, summary and report section: `lead` is the
+/// sentence before the map's title.
+fn single_map_output(ctx: &Ctx, name: &str, kind: &str, lead: &str, map: &KappaMap) -> Result<StudyOutput, StudyError> {
+    let files = write_map(ctx, name, map)?;
     let report = format!(
-        "## {} (kappa_map)\n\nIsoconditioning loci: {}.\n\n{}",
-        s.name,
+        "## {name} ({kind})\n\n{lead}{}.\n\n{}",
         map_title(map),
         md_images(&files, &map_title(map))
     );
@@ -131,6 +127,18 @@ pub(super) fn kappa_map(ctx: &Ctx, s: &KappaMapSpec) -> Result<StudyOutput, Stud
         files,
         report,
     })
+}
+
+pub(super) fn kappa_map(ctx: &Ctx, s: &KappaMapSpec) -> Result<StudyOutput, StudyError> {
+    let grid = grid_for(ctx.design, s.bounds, s.resolution);
+    let set = star_map(ctx, &s.name, s.mode, grid, &[s.matrix], s.samples)?;
+    single_map_output(
+        ctx,
+        &s.name,
+        "kappa_map",
+        "Isoconditioning loci: ",
+        &set.maps[s.matrix.slot()],
+    )
 }
 
 pub(super) fn panels(ctx: &Ctx, s: &PanelsSpec) -> Result<StudyOutput, StudyError> {
@@ -186,20 +194,7 @@ pub(super) fn fixed(ctx: &Ctx, s: &FixedMapSpec) -> Result<StudyOutput, StudyErr
     let grid = grid_for(ctx.design, s.bounds, s.resolution);
     let theta = study_theta(s.theta, s.theta_deg);
     let maps = fixed_orientation_maps(ctx.design, s.mode, grid, theta, ctx.threads);
-    let map = &maps[s.matrix.slot()];
-    let files = write_map(ctx, &s.name, map)?;
-    let report = format!(
-        "## {} (fixed_orientation_map)\n\n{}.\n\n{}",
-        s.name,
-        map_title(map),
-        md_images(&files, &map_title(map))
-    );
-    Ok(StudyOutput {
-        agreement: Vec::new(),
-        summary: describe(map),
-        files,
-        report,
-    })
+    single_map_output(ctx, &s.name, "fixed_orientation_map", "", &maps[s.matrix.slot()])
 }
 
 /// The singularity loci at orientation `theta` in `mode`: the det A = 0
