@@ -57,7 +57,7 @@ fn sweep(c: &mut Criterion) {
         b.iter(|| {
             let mut acc = 0.0;
             for d in &designs {
-                acc += exact_area(d);
+                acc += exact_area(d).expect("the paper's design has an exact area");
                 for mode in [WorkingMode::ALL[0], WorkingMode::ALL[1]] {
                     let set = kappa_star_maps(d, mode, grid(d, 101), &search, &par, &|_| {}).unwrap();
                     acc += set.mean_kappa_star().iter().sum::<f64>();

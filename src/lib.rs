@@ -8,7 +8,7 @@ pub mod parallel;
 pub mod plot;
 pub mod sim;
 
-pub use kinematics::design::{Design, RReading};
+pub use kinematics::design::{Design, Family, RReading};
 pub use kinematics::error::{DesignError, Unreachable};
 pub use kinematics::geometry::Pose;
 pub use kinematics::ik::Posture;

@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 use isoloci::analysis::grid::Matrix;
 use isoloci::analysis::maps::{Search, global_indices};
 use isoloci::app::eval::{Load, evaluate};
-use isoloci::app::format::{AssemblyDef, IndicesDef, MatrixKey, Mode, ser};
+use isoloci::app::format::{AssemblyOut, IndicesDef, MatrixKey, Mode, ser};
 use isoloci::app::keys::{ANGLE_LIMIT, COORDINATE_LIMIT, MAX_RESOLUTION, WRENCH_LIMIT};
 use isoloci::app::progress::Bar;
 use isoloci::app::run::{Event, RunError, RunOptions, default_out_dir};
@@ -23,7 +23,7 @@ use std::process::ExitCode;
 #[command(
     name = "isoloci",
     version,
-    about = "Kinetostatic analysis of planar 3-PRR parallel manipulators"
+    about = "Kinetostatic analysis of planar three-leg parallel manipulators: 3-PRR, 3-RPR and 3-RRR"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -34,16 +34,16 @@ struct Cli {
 enum Command {
     /// Evaluate one pose: inverse kinematics, Jacobians, kappas, statics.
     Eval {
-        /// TOML file with a [design] table (a scenario file works).
+        /// TOML file with a [design] or [mechanism] table (a scenario file works).
         #[arg(long)]
         design: PathBuf,
         /// Pose X,Y,THETA (m, m, rad).
         #[arg(long, value_parser = pose, allow_hyphen_values = true)]
         pose: [f64; 3],
-        /// Working mode 1..8.
+        /// Working mode 1..8 (1 for a 3-RPR).
         #[arg(long, value_parser = mode)]
         mode: WorkingMode,
-        /// Actuator stiffness K or K1,K2,K3 (N/m), for the compliance.
+        /// Actuator stiffness K or K1,K2,K3 (N/m, or N·m/rad for a 3-RRR), for the compliance.
         #[arg(long, value_parser = stiffness, allow_hyphen_values = true)]
         k: Option<[f64; 3]>,
         /// Wrench FX,FY,MZ at P (N, N, N·m), for actuator forces.
@@ -55,12 +55,12 @@ enum Command {
     },
     /// Direct kinematics: every assembly mode for given joint coordinates.
     Dk {
-        /// TOML file with a [design] table.
+        /// TOML file with a [design] or [mechanism] table.
         #[arg(long)]
         design: PathBuf,
-        /// Joint coordinates R1,R2,R3 (m).
-        #[arg(long, value_parser = joints, allow_hyphen_values = true)]
-        rho: [f64; 3],
+        /// Joint coordinates Q1,Q2,Q3 (m, or rad for a 3-RRR; --rho is the same).
+        #[arg(long, visible_alias = "rho", value_parser = joints, allow_hyphen_values = true)]
+        q: [f64; 3],
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
@@ -68,13 +68,13 @@ enum Command {
     /// Global indices of one matrix and mode: workspace area S, the mean of
     /// kappa* over S and the mean of kappa over (x, y, theta).
     Indices {
-        /// TOML file with a [design] table.
+        /// TOML file with a [design] or [mechanism] table.
         #[arg(long)]
         design: PathBuf,
         /// Matrix: A (Abar), B or K (Kbar).
         #[arg(long, value_parser = matrix)]
         matrix: Matrix,
-        /// Working mode 1..8.
+        /// Working mode 1..8 (1 for a 3-RPR).
         #[arg(long, value_parser = mode)]
         mode: WorkingMode,
         /// Cells per side of the grid.
@@ -170,14 +170,16 @@ fn stiffness(s: &str) -> Result<[f64; 3], String> {
     } else {
         let v: f64 = s
             .parse()
-            .map_err(|_| format!("expected a stiffness K or K1,K2,K3 in N/m, got {s:?}"))?;
+            .map_err(|_| format!("expected a stiffness K or K1,K2,K3 in N/m (N·m/rad for a 3-RRR), got {s:?}"))?;
         [v; 3]
     };
     let (lo, hi) = isoloci::sim::LIMITS.k;
     if k.iter().all(|v| v.is_finite() && *v >= lo && *v <= hi) {
         Ok(k)
     } else {
-        Err(format!("stiffnesses must lie in [{lo:e}, {hi:e}] N/m, got {s:?}"))
+        Err(format!(
+            "stiffnesses must lie in [{lo:e}, {hi:e}] N/m (or N·m/rad), got {s:?}"
+        ))
     }
 }
 
@@ -249,9 +251,9 @@ fn execute(cmd: Command) -> Result<(), Failure> {
         } => eval(&design, pose, mode, Load { k, wrench }, as_json),
         Command::Dk {
             design,
-            rho,
+            q,
             json: as_json,
-        } => dk(&design, rho, as_json),
+        } => dk(&design, q, as_json),
         Command::Indices {
             design,
             matrix,
@@ -287,8 +289,22 @@ fn pool(threads: Option<u16>) -> Result<Parallelism, Failure> {
     Parallelism::new(threads.map(usize::from)).map_err(|e| Failure::Input(anyhow!(e).context("--threads")))
 }
 
+/// Refuses a working mode the design's family does not have.
+fn family_mode(d: &isoloci::Design, mode: WorkingMode) -> Result<(), Failure> {
+    if d.modes().contains(&mode) {
+        Ok(())
+    } else {
+        Err(input(anyhow!(
+            "--mode {}: a 3-{} has one working mode, 1",
+            mode.number(),
+            d.family().as_str()
+        )))
+    }
+}
+
 fn eval(design: &Path, pose: [f64; 3], mode: WorkingMode, load: Load, as_json: bool) -> Result<(), Failure> {
     let d = load_design(design).map_err(input)?;
+    family_mode(&d, mode)?;
     let pose = Pose::new(pose[0], pose[1], pose[2]);
     match evaluate(&d, pose, mode, Some(load)) {
         Ok(ev) if as_json => json(&ev)?,
@@ -304,12 +320,22 @@ fn eval(design: &Path, pose: [f64; 3], mode: WorkingMode, load: Load, as_json: b
 
 fn dk(design: &Path, rho: [f64; 3], as_json: bool) -> Result<(), Failure> {
     let d = load_design(design).map_err(input)?;
+    let family = d.family();
+    if family == isoloci::Family::Rrr && !rho.iter().all(|v| v.abs() <= ANGLE_LIMIT) {
+        return Err(input(anyhow!(
+            "--q {},{},{}: expected angles within ±{ANGLE_LIMIT:e} rad",
+            rho[0],
+            rho[1],
+            rho[2]
+        )));
+    }
     let sols = d
         .direct(rho)
-        .map_err(|e| Failure::Input(anyhow!(e).context(format!("--rho {},{},{}", rho[0], rho[1], rho[2]))))?;
+        .map_err(|e| Failure::Input(anyhow!(e).context(format!("--q {},{},{}", rho[0], rho[1], rho[2]))))?;
     if as_json {
-        let sols: Vec<_> = sols.iter().map(ser::<AssemblyDef, _>).collect();
-        json(&serde_json::json!({ "rho": rho, "solutions": sols }))?;
+        let sols: Vec<_> = sols.iter().map(|a| AssemblyOut::of(family, a)).collect();
+        let joints = if family == isoloci::Family::Rrr { "q" } else { "rho" };
+        json(&serde_json::json!({ (joints): rho, "q": rho, "solutions": sols }))?;
     } else {
         print!("{}", text::assemblies(&d, rho, &sols));
     }
@@ -326,6 +352,7 @@ fn indices(
     as_json: bool,
 ) -> Result<(), Failure> {
     let d = load_design(design).map_err(input)?;
+    family_mode(&d, mode)?;
     let search = Search::default();
     let par = pool(threads)?;
     let at = |n: usize| {
@@ -351,9 +378,22 @@ fn indices(
 fn check(file: &Path) -> Result<(), Failure> {
     let s = Scenario::load(file).map_err(input)?;
     println!("{}: ok", file.display());
-    println!("design   {}", text::design_line(&s.design));
+    for d in &s.designs {
+        match &d.name {
+            None => println!("design   {}", text::design_line(&d.design)),
+            Some(n) => println!("design {n:?}   {}", text::design_line(&d.design)),
+        }
+    }
     for (i, st) in s.studies.iter().enumerate() {
-        println!("study {:>2}  {:<24} kind = {}", i + 1, st.name(), st.kind());
+        match &st.common().design_name {
+            None => println!("study {:>2}  {:<24} kind = {}", i + 1, st.name(), st.kind()),
+            Some(n) => println!(
+                "study {:>2}  {:<24} kind = {}, design = {n:?}",
+                i + 1,
+                st.name(),
+                st.kind()
+            ),
+        }
     }
     if s.studies.is_empty() {
         println!("(no [[study]] tables: `run` would only write the summary)");

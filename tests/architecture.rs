@@ -122,3 +122,47 @@ fn no_source_file_is_over_1000_lines() {
         assert!(n <= 1000, "{} has {n} lines", f.display());
     }
 }
+
+/// The project stands on its own: no shipped file points at design notes
+/// outside the repository (`../` paths or the team's shared pages); what
+/// the code relies on is in `docs/`.
+#[test]
+fn no_file_points_outside_the_repository() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for dir in ["src", "tests", "benches", "docs", "scenarios"] {
+        let mut stack = vec![root.join(dir)];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if p.extension().is_some_and(|x| x == "rs" || x == "md" || x == "toml") {
+                    files.push(p);
+                }
+            }
+        }
+    }
+    files.extend(["README.md", "ARCHITECTURE.md", "Cargo.toml"].map(|f| root.join(f)));
+    // Spelled in pieces so that this file does not match itself.
+    let banned = [
+        ["..", "/shared"].concat(),
+        ["MODEL", ".md"].concat(),
+        ["FAMILIES", ".md"].concat(),
+        ["HOUSE", ".md"].concat(),
+        ["RAPIER-NOTES", ".md"].concat(),
+    ];
+    for f in files {
+        let text = std::fs::read_to_string(&f).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            for b in &banned {
+                assert!(
+                    !line.contains(b.as_str()),
+                    "{}:{}: points outside the repository ({b})",
+                    f.display(),
+                    n + 1
+                );
+            }
+        }
+    }
+}

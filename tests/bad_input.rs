@@ -322,11 +322,6 @@ fn scenario_cases() -> Vec<(&'static str, String, Vec<&'static str>)> {
             format!("{DESIGN}[[study]]\nname = \"w\"\nkind = \"sweep\"\nR_over_r = 2.0\nmatrices = [\"A\", \"A\"]\n"),
             vec!["study[1].matrices", "twice"],
         ),
-        (
-            "stroke with a map",
-            "[design]\nr = 1.0\nl = 2.0\nR = 2.0\nstroke = [-3.0, 3.0]\n[[study]]\nname = \"m\"\nkind = \"kappa_map\"\nmatrix = \"K\"\nmode = 1\n".to_string(),
-            vec!["study[1].kind", "stroke = [-3, 3] m"],
-        ),
         // The simulator
         (
             "omega 0",
@@ -449,7 +444,7 @@ fn malformed_command_lines_are_refused_naming_the_argument() {
         ),
         (
             vec!["dk", "--design", "d.toml", "--rho", "1e300,1e300,1e300"],
-            &["--rho"],
+            &["--q", "1e7"],
         ),
         (
             vec!["dk", "--design", "missing.toml", "--rho", "1,1,1"],

@@ -166,7 +166,8 @@ fn bad_arguments_are_refused_naming_the_argument() {
         ],
         &["--wrench"],
     );
-    rejects(&["dk", "--design", f, "--rho", "1,2"], &["--rho"]);
+    // --rho is an alias of --q, which clap names.
+    rejects(&["dk", "--design", f, "--rho", "1,2"], &["--q"]);
     rejects(&["eval", "--pose", "0,0,0", "--mode", "1"], &["--design"]);
 }
 

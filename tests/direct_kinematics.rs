@@ -99,9 +99,9 @@ fn design(rld: (f64, f64, f64)) -> Design {
 fn name(des: &Design) -> String {
     format!(
         "design (r, l, d) = ({:?}, {:?}, {:?})",
-        des.r(),
-        des.l(),
-        des.rail_offset()
+        des.paper().unwrap().r,
+        des.paper().unwrap().l,
+        des.paper().unwrap().d
     )
 }
 
@@ -115,7 +115,7 @@ fn name(des: &Design) -> String {
 fn rail(des: &Design, i: usize) -> ([f64; 2], [f64; 2], [f64; 2]) {
     let alpha = PI + i as f64 * 2.0 * PI / 3.0;
     let (s, c) = alpha.sin_cos();
-    let d = des.rail_offset();
+    let d = des.paper().unwrap().d;
     ([c, s], [s, -c], [d * s, -d * c])
 }
 
@@ -127,7 +127,7 @@ fn slider(des: &Design, rho: [f64; 3], i: usize) -> [f64; 2] {
 fn platform_point(des: &Design, pose: &Pose, i: usize) -> [f64; 2] {
     let psi = PI + i as f64 * 2.0 * PI / 3.0 - PI / 2.0;
     let (s, c) = (pose.theta + psi).sin_cos();
-    [pose.x + des.r() * c, pose.y + des.r() * s]
+    [pose.x + des.paper().unwrap().r * c, pose.y + des.paper().unwrap().r * s]
 }
 
 /// `l_i = b_i - a_i`.
@@ -142,14 +142,14 @@ fn leg_error(des: &Design, rho: [f64; 3], pose: &Pose) -> f64 {
     (0..3)
         .map(|i| {
             let v = leg(des, rho, pose, i);
-            (v[0].hypot(v[1]) - des.l()).abs()
+            (v[0].hypot(v[1]) - des.paper().unwrap().l).abs()
         })
         .fold(0.0, f64::max)
 }
 
 /// `|dp| + r·|dtheta|` (m), theta compared modulo 2pi.
 fn pose_dist(des: &Design, a: &Pose, b: &Pose) -> f64 {
-    (a.x - b.x).hypot(a.y - b.y) + des.r() * angle_diff(a.theta, b.theta).abs()
+    (a.x - b.x).hypot(a.y - b.y) + des.paper().unwrap().r * angle_diff(a.theta, b.theta).abs()
 }
 
 fn kappa_a(des: &Design, q: &Posture) -> f64 {
@@ -165,7 +165,7 @@ fn show(sols: &[Assembly]) -> String {
         .map(|s| {
             format!(
                 "\n    {:?} {} residual {:e} kappa_a {:e} det_a {:e} m {:?}",
-                s.pose, s.mode, s.residual, s.kappa_a, s.det_a, s.m
+                s.pose, s.mode, s.residual, s.kappa_a, s.det_a, s.diag_b
             )
         })
         .collect()
@@ -234,11 +234,11 @@ fn direct_checked(des: &Design, rho: [f64; 3]) -> Vec<Assembly> {
             let m = v[0] * e[0] + v[1] * e[1];
             // m is recomputed from the same pose: only rounding differs.
             assert!(
-                (m - s.m[i]).abs() <= 1e-13 * scale,
+                (m - s.diag_b[i]).abs() <= 1e-13 * scale,
                 "{}, rho {rho:?}: reported m_{} = {:e}, recomputed {m:e}:{}",
                 name(des),
                 i + 1,
-                s.m[i],
+                s.diag_b[i],
                 show(&sols)
             );
             // The mode is the sign pattern of m (a rounding-size m may go either way).
@@ -367,7 +367,7 @@ impl Tally {
 /// Returns the DK solutions; records the error in `worst`.
 fn check_round_trip(des: &Design, pose: Pose, mode: WorkingMode, worst: &mut Worst) -> Vec<Assembly> {
     let q = des.inverse(pose, mode).expect("reachable pose");
-    let rho = q.rho;
+    let rho = q.q;
     let sols = direct_checked(des, rho);
     let scale = des.scale();
     let kappa = kappa_a(des, &q);
@@ -378,7 +378,7 @@ fn check_round_trip(des: &Design, pose: Pose, mode: WorkingMode, worst: &mut Wor
         format!(
             "{}, rho {rho:?}: pose {pose:?} in {mode} (m {:?}, kappa_a {kappa:e}, det_a {:e}, tol {tol:e}); returned:{}",
             name(des),
-            q.m,
+            q.diag_b,
             det_a(des, &q),
             show(&sols)
         )
@@ -416,7 +416,7 @@ fn check_round_trip(des: &Design, pose: Pose, mode: WorkingMode, worst: &mut Wor
     let want = mode.signs();
     let got = s.mode.signs();
     for i in 0..3 {
-        if q.m[i].abs() > tol {
+        if q.diag_b[i].abs() > tol {
             assert_eq!(want[i], got[i], "wrong mode on leg {}: {}", i + 1, ctx());
         }
     }
@@ -595,7 +595,7 @@ fn pinned_near_fold_cases() {
         match pose {
             Some((pose, mode)) => {
                 let q = des.inverse(pose, mode).expect("reachable");
-                assert_eq!(q.rho, rho, "the IK of the pinned pose moved");
+                assert_eq!(q.q, rho, "the IK of the pinned pose moved");
                 tally.round_trip(&des, pose, mode);
             }
             None => tally.checked(&des, rho),
@@ -613,7 +613,7 @@ fn dk_contains_poses_near_serial_singularities() {
     let mut smallest = f64::INFINITY;
     for rld in DESIGNS {
         let des = design(rld);
-        let l = des.l();
+        let l = des.paper().unwrap().l;
         for mode in WorkingMode::ALL {
             for i in 0..3 {
                 for target in targets {
@@ -638,7 +638,7 @@ fn dk_contains_poses_near_serial_singularities() {
                             q2 = des.inverse(pose, mode);
                         }
                         let Ok(q2) = q2 else { continue };
-                        smallest = smallest.min(q2.m[i].abs() / l);
+                        smallest = smallest.min(q2.diag_b[i].abs() / l);
                         tally.round_trip(&des, pose, mode);
                         break;
                     }
@@ -725,7 +725,7 @@ fn unresolved(fm: f64, f0: f64, fp: f64) -> bool {
 /// random rho avoids).
 fn scan_resultant(des: &Design, rho: [f64; 3]) -> Scan {
     let a: [[f64; 2]; 3] = std::array::from_fn(|i| slider(des, rho, i));
-    let l = des.l();
+    let l = des.paper().unwrap().l;
     let f: Vec<f64> = (0..SCAN_SAMPLES)
         .map(|k| {
             let q = q_vectors(des, &a, scan_theta(k));
@@ -763,7 +763,7 @@ fn scan_resultant(des: &Design, rho: [f64; 3]) -> Scan {
 /// each junction (G+ vs G- at the last sample before it).
 fn scan_branches(des: &Design, rho: [f64; 3]) -> Scan {
     let a: [[f64; 2]; 3] = std::array::from_fn(|i| slider(des, rho, i));
-    let l = des.l();
+    let l = des.paper().unwrap().l;
     let n = SCAN_SAMPLES;
     // Per sample: None where the circles miss, else (G+, G-, p+, p-).
     type Branches = Option<([f64; 2], [[f64; 2]; 2])>;
@@ -893,15 +893,15 @@ fn six_real_assembly_modes() {
     for s in &sols {
         // Well away from singularities: kappa >= 0.3, every |m_i| >= 0.1·l.
         assert!(s.kappa_a > 0.3, "{}", show(&sols));
-        assert!(s.m.iter().all(|m| m.abs() > 0.1 * des.l()), "{}", show(&sols));
+        assert!(
+            s.diag_b.iter().all(|m| m.abs() > 0.1 * des.paper().unwrap().l),
+            "{}",
+            show(&sols)
+        );
         // The IK of each solution in its own mode gives back rho.
         let q = des.inverse(s.pose, s.mode).expect("reachable");
         for i in 0..3 {
-            assert!(
-                (q.rho[i] - rho[i]).abs() <= 1e-13 * des.scale(),
-                "{:?} vs {rho:?}",
-                q.rho
-            );
+            assert!((q.q[i] - rho[i]).abs() <= 1e-13 * des.scale(), "{:?} vs {rho:?}", q.q);
         }
     }
     for (scan, label) in [
@@ -933,7 +933,7 @@ fn solution_count_matches_a_dense_scan() {
                 [s, s, s].map(|v| rng.uniform(-v, v))
             } else {
                 let pose = random_pose(&des, &mut rng);
-                des.inverse(pose, WorkingMode::ALL[k % 8]).expect("reachable").rho
+                des.inverse(pose, WorkingMode::ALL[k % 8]).expect("reachable").q
             };
             let sols = direct_checked(&des, rho);
             let ok_f = agrees_with_scan(&des, rho, &sols, &scan_resultant(&des, rho), "resultant");
@@ -966,14 +966,19 @@ fn solution_count_matches_a_dense_scan() {
 fn architecture_singular_rho_is_degenerate() {
     for rld in [(1.0, 2.0, 1.0), (1.0, 1.5, 0.5)] {
         let des = design(rld);
-        let s = ((des.r() - des.rail_offset()) * (des.r() + des.rail_offset())).sqrt();
+        let s = ((des.paper().unwrap().r - des.paper().unwrap().d) * (des.paper().unwrap().r + des.paper().unwrap().d))
+            .sqrt();
         for sign in [1.0, -1.0] {
             let rho = [sign * s; 3];
             // The continuum itself: theta = phi, P anywhere on |p| = l.
-            let phi = sign * s.atan2(des.rail_offset());
+            let phi = sign * s.atan2(des.paper().unwrap().d);
             for k in 0..8 {
                 let ang = k as f64 * PI / 4.0;
-                let pose = Pose::new(des.l() * ang.cos(), des.l() * ang.sin(), phi);
+                let pose = Pose::new(
+                    des.paper().unwrap().l * ang.cos(),
+                    des.paper().unwrap().l * ang.sin(),
+                    phi,
+                );
                 let err = leg_error(&des, rho, &pose);
                 // Only rounding of the trigonometry: a few ulps of the scale.
                 assert!(
@@ -1027,4 +1032,56 @@ fn non_finite_rho_is_an_error_not_a_panic() {
             }
         }
     }
+}
+
+/// Legs 1 and 2 stretched along the platform side B_1B_2 (a parallel
+/// singularity on the boundary of the triangle inequality |A_1 - A_2| <=
+/// 2l + r·sqrt(3)): the pose must not be lost to the rounding of that
+/// bound (an early-return test without a margin dropped 102 of 272 such
+/// joint vectors, found by review).
+#[test]
+fn stretched_leg_pairs_are_not_lost() {
+    let des = Design::new(1.0, 2.0, 1.0).unwrap();
+    let (r, l, d) = (1.0, 2.0, 1.0);
+    let rails = des.rails().unwrap();
+    let (mut tested, mut worst) = (0, 0.0f64);
+    for k in 0..601 {
+        let th = -3.0 + 6.0 * k as f64 / 600.0;
+        let (s, c) = f64::sin_cos(th);
+        let rot = |v: isoloci::kinematics::geometry::V2| {
+            isoloci::kinematics::geometry::V2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+        };
+        let u = [rot(rails[0].n), rot(rails[1].n), rot(rails[2].n)];
+        let w = (u[0] - u[1]).normalize();
+        // A_1 = B_1 + l·w on rail 1 and A_2 = B_2 - l·w on rail 2: two
+        // linear equations n_i·A_i = d for P.
+        let (n1, n2) = (rails[0].n, rails[1].n);
+        let b1 = d - r * n1.dot(&u[0]) - l * n1.dot(&w);
+        let b2 = d - r * n2.dot(&u[1]) + l * n2.dot(&w);
+        let det = n1.x * n2.y - n1.y * n2.x;
+        let p = isoloci::kinematics::geometry::V2::new((b1 * n2.y - n1.y * b2) / det, (n1.x * b2 - b1 * n2.x) / det);
+        let pose = Pose::new(p.x, p.y, th);
+        for mode in WorkingMode::ALL {
+            let Ok(q) = des.inverse(pose, mode) else { continue };
+            // Only the branch with the legs stretched.
+            let a1 = q.a[0] - (q.b[0] + w * l);
+            if a1.norm() > 1e-9 {
+                continue;
+            }
+            let sols = des.direct(q.q).unwrap();
+            let err = sols
+                .iter()
+                .map(|a| pose_dist(&des, &a.pose, &pose.wrapped()))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                err <= 1e-6 * des.scale(),
+                "theta {th}, {mode}: nearest solution {err:e} away: {}",
+                show(&sols)
+            );
+            worst = worst.max(err);
+            tested += 1;
+        }
+    }
+    assert!(tested > 100, "{tested} stretched poses");
+    println!("stretched leg pairs: {tested} joint vectors, worst pose error {worst:e} m");
 }

@@ -755,7 +755,7 @@ fn singular_neighbourhoods(rng: &mut Rng, d: &Design, par: &mut Vec<Jacobians>, 
         }
         let star = lerp(p0, p1, lo);
         let j = jacobians(d, star, mode).unwrap();
-        if j.m.iter().fold(f64::INFINITY, |a, m| a.min(m.abs())) > 1e-6 {
+        if j.diag_b.iter().fold(f64::INFINITY, |a, m| a.min(m.abs())) > 1e-6 {
             continue;
         }
         found += 1;

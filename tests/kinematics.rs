@@ -26,7 +26,7 @@ fn designs() -> Vec<Design> {
 
 /// A pose in the box [-d - r, d + r]² × (-pi, pi] from unit-interval samples.
 fn pose_in(design: &Design, s: [f64; 3]) -> Pose {
-    let w = design.rail_offset() + design.r();
+    let w = design.paper().unwrap().d + design.paper().unwrap().r;
     Pose::new(
         (2.0 * s[0] - 1.0) * w,
         (2.0 * s[1] - 1.0) * w,
@@ -73,7 +73,7 @@ proptest! {
         let mode2 = mode.permuted([1, 2, 0]);
         let q2 = design.inverse(Pose::new(p2.x, p2.y, pose.theta), mode2).expect("rotated pose is reachable");
         for i in 0..3 {
-            prop_assert!((q2.rho[(i + 1) % 3] - q.rho[i]).abs() <= 1e-12 * design.scale());
+            prop_assert!((q2.q[(i + 1) % 3] - q.q[i]).abs() <= 1e-12 * design.scale());
         }
         let k1 = Jacobians::new(&q, design.char_len()).kappas();
         let k2 = Jacobians::new(&q2, design.char_len()).kappas();
@@ -105,8 +105,8 @@ proptest! {
         prop_assert_eq!(mode2.number() as i64, if k <= 4 { k + 4 } else { k - 4 });
         let q2 = design.inverse(Pose::new(p2.x, p2.y, -pose.theta), mode2).expect("mirrored pose is reachable");
         for (i, &si) in sigma.iter().enumerate() {
-            prop_assert!((q2.rho[si] + q.rho[i]).abs() <= 1e-12 * design.scale());
-            prop_assert!((q2.m[si] + q.m[i]).abs() <= 1e-12 * design.scale());
+            prop_assert!((q2.q[si] + q.q[i]).abs() <= 1e-12 * design.scale());
+            prop_assert!((q2.diag_b[si] + q.diag_b[i]).abs() <= 1e-12 * design.scale());
         }
         let k1 = Jacobians::new(&q, design.char_len()).kappas();
         let k2 = Jacobians::new(&q2, design.char_len()).kappas();
@@ -132,10 +132,10 @@ proptest! {
         let st = Statics::new(&jac, kk).unwrap();
         // The compliance is J·diag(1/k)·Jᵀ and is the inverse of Kᵀ·diag(k)·K.
         prop_assert!((st.compliance * st.stiffness - Matrix3::identity()).norm() < 1e-8);
-        let rho0 = Vector3::from(q.rho);
+        let rho0 = Vector3::from(q.q);
         let energy_grad = |x: Vector3<f64>, w: Vector3<f64>| -> Option<Vector3<f64>> {
             let u = |x: Vector3<f64>| -> Option<f64> {
-                let r = Vector3::from(design.inverse(Pose::new(x[0], x[1], x[2]), mode).ok()?.rho) - rho0;
+                let r = Vector3::from(design.inverse(Pose::new(x[0], x[1], x[2]), mode).ok()?.q) - rho0;
                 Some(0.5 * (0..3).map(|i| kk[i] * r[i] * r[i]).sum::<f64>() - w.dot(&x))
             };
             let h = 1e-6;
@@ -211,15 +211,15 @@ fn k_matches_finite_differences() {
         // rho_i has a square-root branch point where |h_i| = l, a distance
         // l - |h_i| = m_i²/(l + |h_i|) >= m_i²/(2l) away: rho's Taylor series
         // converges within that radius.
-        let m_min = q.m.iter().fold(f64::INFINITY, |a, m| a.min(m.abs()));
-        let h = 2e-3 * m_min * m_min / (2.0 * design.l());
+        let m_min = q.diag_b.iter().fold(f64::INFINITY, |a, m| a.min(m.abs()));
+        let h = 2e-3 * m_min * m_min / (2.0 * design.paper().unwrap().l);
         let at = |j: usize, t: f64| {
             let mut x = [pose.x, pose.y, pose.theta];
             x[j] += t;
             design
                 .inverse(Pose::new(x[0], x[1], x[2]), mode)
                 .ok()
-                .map(|q| Vector3::from(q.rho))
+                .map(|q| Vector3::from(q.q))
         };
         let mut fd = Matrix3::zeros();
         let mut ok = true;

@@ -8,9 +8,12 @@
 use isoloci::analysis::grid::Grid;
 use isoloci::analysis::maps::{Search, kappa_star_at, kappa_star_maps};
 use isoloci::kinematics::geometry::wrap_angle;
-use isoloci::kinematics::workspace::{Orientations, default_box, exact_area};
+use isoloci::kinematics::workspace::{default_box, exact_area, reach_at};
 use isoloci::parallel::Parallelism;
 use isoloci::{Design, Pose, RReading, WorkingMode};
+
+#[path = "common/designs.rs"]
+mod designs;
 
 struct Rng(u64);
 impl Rng {
@@ -50,8 +53,8 @@ fn brute(design: &Design, mode: WorkingMode, x: f64, y: f64) -> [(f64, f64); 3] 
     for k in 0..n {
         take(-std::f64::consts::PI + (k as f64 + 0.5) * two_pi / n as f64);
     }
-    if let Some(o) = Orientations::at(design, x, y) {
-        for iv in o.intervals() {
+    if let Some(o) = reach_at(design, mode, x, y) {
+        for iv in o.intervals {
             take(iv.t0);
             take(iv.t1);
         }
@@ -134,6 +137,54 @@ fn kappa_star_agrees_with_a_100k_brute_force_scan() {
     );
 }
 
+/// The same exactness for every family: asymmetric 3-PRR (with and
+/// without strokes, whose reach depends on the working mode), 3-RPR and
+/// 3-RRR, symmetric and not. 40 reachable points per design, random modes.
+#[test]
+fn kappa_star_is_exact_for_every_family() {
+    let search = Search::default();
+    let mut rng = Rng(11);
+    for (name, d) in designs::every_family() {
+        let modes = d.modes();
+        let [x0, x1, y0, y1] = default_box(&d);
+        let (mut tested, mut tries) = (0, 0);
+        let mut worst = [0.0f64; 3];
+        while tested < 40 {
+            tries += 1;
+            assert!(tries < 100_000, "{name}: too few reachable points in the default box");
+            let mode = modes[(rng.next() * modes.len() as f64) as usize];
+            let (x, y) = (x0 + rng.next() * (x1 - x0), y0 + rng.next() * (y1 - y0));
+            let Some(r) = kappa_star_at(&d, mode, x, y, &search) else {
+                continue;
+            };
+            let b = brute(&d, mode, x, y);
+            for s in 0..3 {
+                let (raw, polished) = b[s];
+                let diff = r.best[s].0 - polished;
+                let what = format!(
+                    "{name}, matrix {s} at ({x}, {y}) {mode}: optimiser {}, scan {raw}, polished scan {polished}",
+                    r.best[s].0
+                );
+                assert!(diff.abs() <= 1e-6, "{what}");
+                assert!(r.best[s].0 >= raw - 1e-12, "below the raw scan: {what}");
+                worst[s] = worst[s].max(diff.abs());
+                let k = d
+                    .jacobians_pinned(Pose::new(x, y, r.best[s].1), mode, 1e-12 * d.scale())
+                    .map(|j| j.kappas()[s]);
+                assert!(
+                    k.is_some_and(|k| (k - r.best[s].0).abs() < 1e-12),
+                    "{name}: theta_opt does not reproduce kappa*"
+                );
+            }
+            tested += 1;
+        }
+        println!(
+            "{name}: kappa* vs polished brute force, worst |difference| A {:.2e}, B {:.2e}, K {:.2e}",
+            worst[0], worst[1], worst[2]
+        );
+    }
+}
+
 #[test]
 fn maps_are_bit_identical_whatever_the_thread_count() {
     let d = Design::new(1.0, 2.0, 1.0).unwrap();
@@ -171,7 +222,7 @@ fn maps_are_bit_identical_whatever_the_thread_count() {
 #[test]
 fn grid_area_converges_to_the_exact_workspace_area() {
     let d = Design::new(1.0, 2.0, 1.0).unwrap();
-    let exact = exact_area(&d);
+    let exact = exact_area(&d).unwrap();
     let [x0, x1, y0, y1] = default_box(&d);
     let mut errs = Vec::new();
     for n in [25, 50] {

@@ -25,7 +25,7 @@
 //! 0), so the list is ordered from the start towards the singularity.
 
 use crate::analysis::optimize::brent_max;
-use crate::kinematics::design::Design;
+use crate::kinematics::design::{Design, Legs};
 use crate::kinematics::error::number;
 use crate::kinematics::geometry::{Pose, V2};
 use crate::kinematics::mode::WorkingMode;
@@ -53,8 +53,8 @@ pub struct ApproachPoint {
     pub kappa_a: f64,
     /// det A (m³... in the units of A's rows: m, m, m²).
     pub det_a: f64,
-    /// m_i (m).
-    pub m: [f64; 3],
+    /// The diagonal of B (m_i for a 3-PRR, m).
+    pub diag_b: [f64; 3],
     /// Distance from P to the singular point along the line (m).
     pub distance: f64,
 }
@@ -144,10 +144,20 @@ const CROSSING_BISECTIONS: usize = 100;
 /// Bisection steps placing each point of a walk at its target kappa.
 const POINT_BISECTIONS: usize = 200;
 
+/// The size of |b_i| far from a serial singularity: l (3-PRR), l1·l2
+/// (3-RRR), 1 (3-RPR): |b_i| divided by it is in [0, 1].
+fn lever(design: &Design) -> f64 {
+    match design.legs() {
+        Legs::Prr(l) => l.iter().map(|g| g.l).fold(0.0, f64::max),
+        Legs::Rrr(l) => l.iter().map(|g| g.l1 * g.l2).fold(0.0, f64::max),
+        Legs::Rpr(_) => 1.0,
+    }
+}
+
 fn eval(design: &Design, mode: WorkingMode, pose: Pose) -> Option<(f64, f64, f64, [f64; 3])> {
     let j = design.jacobians_at(pose, mode)?;
     let k = j.kappas();
-    Some((k[2], k[0], j.det_a(), j.m))
+    Some((k[2], k[0], j.det_a(), j.diag_b))
 }
 
 fn at(start: Pose, dir: V2, t: f64) -> Pose {
@@ -190,21 +200,45 @@ fn serial_line(design: &Design, mode: WorkingMode, start: Pose, leg: usize) -> R
     if leg > 2 {
         return Err(ApproachError::Invalid(format!("leg {}: expected 1..3", leg + 1)));
     }
-    let rail = &design.rails()[leg];
-    let h = design.h_at(leg, start.x, start.y, start.theta.cos());
-    let s = if h < 0.0 { -1.0 } else { 1.0 };
-    let dir = rail.n * s;
-    let t_end = design.l() - h.abs();
+    let q = design
+        .inverse(start, mode)
+        .map_err(|_| ApproachError::Unreachable { pose: start, mode })?;
+    // The line along which b_i falls to 0 at unit rate in the distance.
+    let (dir, t_end, what) = match design.legs() {
+        Legs::Prr(l) => {
+            // h_i is linear in P along n_i: m_i = 0 where |h_i| = l_i.
+            let h = match design.paper() {
+                Some(p) => design.h_at(p, leg, start.x, start.y, start.theta.cos()),
+                None => q.h[leg],
+            };
+            let s = if h < 0.0 { -1.0 } else { 1.0 };
+            let sign = if s < 0.0 { "-" } else { "+" };
+            (l[leg].rail.n * s, l[leg].l - h.abs(), format!("{sign}n_{}", leg + 1))
+        }
+        Legs::Rrr(l) => {
+            // |B_i - A_i| changes at unit rate along A_iB_i: straight at
+            // l1 + l2, folded at |l1 - l2|; walk to the nearer.
+            let d = q.b[leg] - q.a[leg];
+            let dist = d.norm();
+            let (to_straight, to_folded) = (l[leg].l1 + l[leg].l2 - dist, dist - (l[leg].l1 - l[leg].l2).abs());
+            if to_straight <= to_folded {
+                (d / dist, to_straight, format!("A_{0}B_{0} (leg {0} straight)", leg + 1))
+            } else {
+                (-d / dist, to_folded, format!("B_{0}A_{0} (leg {0} folded)", leg + 1))
+            }
+        }
+        Legs::Rpr(_) => {
+            return Err(ApproachError::NotFound(
+                "a 3-RPR has no serial singularity inside its stroke".into(),
+            ));
+        }
+    };
     for k in 1..=SERIAL_REACH_CHECKS {
         let t = t_end * k as f64 / SERIAL_REACH_CHECKS as f64 * (1.0 - 1e-12);
         if eval(design, mode, at(start, dir, t)).is_none() {
             return Err(ApproachError::NotFound(format!(
-                "the line from the start along {}n_{} leaves the workspace (another leg out of reach) at {:.4} m, before m_{} = 0 at {:.4} m",
-                if s < 0.0 { "-" } else { "+" },
+                "the line from the start along {what} leaves the workspace (another leg out of reach) at {t:.4} m, before b_{} = 0 at {t_end:.4} m",
                 leg + 1,
-                t,
-                leg + 1,
-                t_end
             )));
         }
     }
@@ -247,7 +281,7 @@ fn parallel_line(
             continue;
         };
         let margin = design.jacobians_at(at(start, dir, t), mode).map_or(0.0, |j| {
-            j.m.iter().fold(f64::INFINITY, |a, m| a.min(m.abs())) / design.l()
+            j.diag_b.iter().fold(f64::INFINITY, |a, m| a.min(m.abs())) / lever(design)
         });
         if margin >= SERIAL_CLEARANCE && near.is_none_or(|b| t < b.1) {
             near = Some((dir, t));
@@ -381,7 +415,7 @@ fn walk_points(
             kappa_k,
             kappa_a,
             det_a,
-            m,
+            diag_b: m,
             distance: t_end - t,
         });
         lo = t;
@@ -454,7 +488,8 @@ mod tests {
         )
         .unwrap();
         // From O at theta = 0 (h = 0) along n_1: m_1 = 0 after exactly l.
-        assert!((a.singular.p() - d.rails()[0].n * d.l()).norm() < 1e-12);
+        let l = d.paper().unwrap().l;
+        assert!((a.singular.p() - d.rails().unwrap()[0].n * l).norm() < 1e-12);
         // From the best kappa beyond the crossing (about 0.03) down to 1e-4.
         assert!(a.points.len() >= 5, "{} points", a.points.len());
         for w in a.points.windows(2) {
@@ -471,8 +506,12 @@ mod tests {
         }
         // m_1 -> 0 like sqrt(distance): m_1² = l² - h² = (l - h)(l + h).
         for p in &a.points[1..] {
-            let want = (p.distance * (2.0 * d.l() - p.distance)).sqrt();
-            assert!((p.m[0].abs() - want).abs() <= 1e-9 * d.l(), "{} vs {want}", p.m[0]);
+            let want = (p.distance * (2.0 * l - p.distance)).sqrt();
+            assert!(
+                (p.diag_b[0].abs() - want).abs() <= 1e-9 * l,
+                "{} vs {want}",
+                p.diag_b[0]
+            );
         }
     }
 

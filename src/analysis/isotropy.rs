@@ -11,7 +11,7 @@
 //! `L = sqrt(-k_1 k_2 / l_1ᵀl_2)` from its eqs. (10d-f).
 
 use crate::analysis::optimize::nelder_mead;
-use crate::kinematics::design::Design;
+use crate::kinematics::design::{Design, Legs};
 use crate::kinematics::geometry::{Pose, cross, wrap_angle};
 use crate::kinematics::ik::Posture;
 use crate::kinematics::jacobian::Jacobians;
@@ -59,14 +59,29 @@ pub struct IsotropicPose {
     pub serial_margin: f64,
 }
 
-/// Angle `A_i B_i P` (rad, [0, pi]) for each leg.
+/// Angle `C_i B_i P` (rad, [0, pi]) for each leg: between the last link
+/// and the platform (`A_i B_i P` for the 3-PRR and 3-RPR).
 pub fn gammas(q: &Posture) -> [f64; 3] {
     let p = q.pose.p();
     std::array::from_fn(|i| {
-        let ba = q.a[i] - q.b[i];
+        let ba = q.c[i] - q.b[i];
         let bp = p - q.b[i];
         cross(ba, bp).atan2(ba.dot(&bp)).abs()
     })
+}
+
+/// How far a posture is from the serial singularities, in [0, 1]: the
+/// smallest `|m_i|/l_i` of a 3-PRR (1 with every leg along its rail), the
+/// smallest `|sin|` of the angle between the proximal and distal links of a
+/// 3-RRR; 1 for a 3-RPR, which has none.
+pub fn serial_margin(design: &Design, q: &Posture) -> f64 {
+    match design.legs() {
+        Legs::Prr(l) => (0..3).map(|i| q.diag_b[i].abs() / l[i].l).fold(f64::INFINITY, f64::min),
+        Legs::Rrr(l) => (0..3)
+            .map(|i| q.diag_b[i].abs() / (l[i].l1 * l[i].l2))
+            .fold(f64::INFINITY, f64::min),
+        Legs::Rpr(_) => 1.0,
+    }
 }
 
 fn describe(design: &Design, q: &Posture) -> IsotropicPose {
@@ -87,9 +102,9 @@ fn describe(design: &Design, q: &Posture) -> IsotropicPose {
         kappa_b,
         isotropic: kappa_k >= ISOTROPIC_KAPPA,
         gamma,
-        paper_l: gamma.map(|g| std::f64::consts::SQRT_2 * design.r() * g.sin().abs()),
+        paper_l: std::array::from_fn(|i| std::f64::consts::SQRT_2 * design.platform().radius[i] * gamma[i].sin().abs()),
         pair_l: [pair(0, 1), pair(0, 2), pair(1, 2)],
-        serial_margin: q.m.iter().map(|m| m.abs() / design.l()).fold(f64::INFINITY, f64::min),
+        serial_margin: serial_margin(design, q),
     }
 }
 
@@ -98,7 +113,16 @@ impl Design {
     /// starts that reach the same kappa to 1e-12 are broken towards the
     /// larger serial margin, then the smaller |theta|.
     pub fn best_conditioned(&self, mode: WorkingMode) -> Option<IsotropicPose> {
-        let d = self.rail_offset();
+        // The starts: for the paper's 3-PRR over its rail triangle's incircle
+        // (radius d about O); for any other design over the middle half of
+        // its default map box.
+        let (cx, cy, d) = match self.paper() {
+            Some(p) => (0.0, 0.0, p.d),
+            None => {
+                let [x0, x1, y0, y1] = crate::kinematics::workspace::default_box(self);
+                (0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (x1 - x0))
+            }
+        };
         let objective = |x: &[f64; 3]| match self.inverse(Pose::new(x[0], x[1], x[2]), mode) {
             Ok(q) => 1.0 - Jacobians::new(&q, self.char_len()).kappa_k(),
             Err(_) => f64::INFINITY,
@@ -110,7 +134,7 @@ impl Design {
             for gy in START_GRID {
                 for t in 0..START_ORIENTATIONS {
                     let theta = -std::f64::consts::PI + (t as f64 + 0.5) * std::f64::consts::PI / half_n;
-                    let x0 = [gx * d, gy * d, theta];
+                    let x0 = [cx + gx * d, cy + gy * d, theta];
                     if !objective(&x0).is_finite() {
                         continue;
                     }

@@ -27,7 +27,7 @@ use crate::kinematics::error::DesignError;
 use crate::kinematics::geometry::{Pose, wrap_angle};
 use crate::kinematics::jacobian::Jacobians;
 use crate::kinematics::mode::WorkingMode;
-use crate::kinematics::workspace::{Interval, Orientations};
+use crate::kinematics::workspace::{Interval, reach_at};
 use crate::parallel::Parallelism;
 
 /// How kappa* is searched over theta.
@@ -107,7 +107,7 @@ fn kappa_one(design: &Design, mode: WorkingMode, x: f64, y: f64, t: f64, pin: f6
 }
 
 /// kappa* of all three matrices at (x, y) (m) in `mode`; None outside the
-/// workspace. Infinite rails only (the design must have no stroke).
+/// workspace.
 pub fn kappa_star_at(design: &Design, mode: WorkingMode, x: f64, y: f64, search: &Search) -> Option<PointResult> {
     kappa_star_at_for(design, mode, x, y, search, [true; 3])
 }
@@ -122,7 +122,7 @@ pub fn kappa_star_at_for(
     search: &Search,
     which: [bool; 3],
 ) -> Option<PointResult> {
-    let o = Orientations::at(design, x, y)?;
+    let o = reach_at(design, mode, x, y)?;
     // Interval ends come from acos of a bound: pin a leg that overshoots
     // |h_i| = l by a rounding error (~eps·scale) at the limit.
     let pin = 1e-12 * design.scale();
@@ -131,8 +131,8 @@ pub fn kappa_star_at_for(
     let n = search.samples.max(2);
     let mut ts = Vec::with_capacity(n + 1);
     let mut vals: Vec<[f64; 3]> = Vec::with_capacity(n + 1);
-    for iv in o.intervals() {
-        scan(design, mode, x, y, &iv, n, pin, &mut ts, &mut vals);
+    for iv in &o.intervals {
+        scan(design, mode, x, y, iv, n, pin, &mut ts, &mut vals);
         let h = (iv.t1 - iv.t0) / n as f64;
         for s in 0..3 {
             // Trapezoid rule over the interval for the (x, y, theta) mean.
@@ -165,7 +165,7 @@ pub fn kappa_star_at_for(
     Some(PointResult {
         best,
         integral,
-        measure: o.measure(),
+        measure: o.measure,
     })
 }
 
@@ -292,13 +292,6 @@ pub fn kappa_star_maps_for(
     progress: &(dyn Fn(usize) + Sync),
     which: [bool; 3],
 ) -> Result<MapSet, DesignError> {
-    if design.stroke().is_some() {
-        return Err(DesignError {
-            param: "stroke",
-            value: format!("{:?}", design.stroke()),
-            expected: "no stroke for maps (kappa* maps assume infinite rails; a stroke makes the reachable orientations mode-dependent, not supported yet)".into(),
-        });
-    }
     let rows = |j: usize| -> Vec<Option<PointResult>> {
         let out = (0..grid.nx)
             .map(|i| {

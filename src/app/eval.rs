@@ -3,7 +3,7 @@
 //! `isoloci eval` prints and what a `poses` study writes: the serialised
 //! shape of `eval --json` and of the `poses` JSON.
 
-use crate::kinematics::design::Design;
+use crate::kinematics::design::{Design, Family};
 use crate::kinematics::error::Unreachable;
 use crate::kinematics::geometry::Pose;
 use crate::kinematics::geometry::to_rows;
@@ -27,7 +27,7 @@ pub struct Load {
 /// The statics of an evaluated pose.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StaticsReport {
-    /// Actuator stiffnesses (N/m), if given.
+    /// Actuator stiffnesses (N/m, or N·m/rad for a 3-RRR), if given.
     pub k: Option<[f64; 3]>,
     /// Wrench at P (N, N, N·m), if given.
     pub wrench: Option<[f64; 3]>,
@@ -35,7 +35,8 @@ pub struct StaticsReport {
     pub compliance: Option<[[f64; 3]; 3]>,
     /// Cartesian stiffness K_x (rows; N/m, N/rad, N·m/rad); None when singular.
     pub stiffness: Option<[[f64; 3]; 3]>,
-    /// Actuator forces f = -K⁻ᵀ·w (N); None at a parallel singularity.
+    /// Actuator forces f = -K⁻ᵀ·w (N, or N·m for a 3-RRR); None at a
+    /// parallel singularity.
     pub actuator_forces: Option<[f64; 3]>,
     /// Displacement C·w (m, m, rad); None when singular.
     pub displacement: Option<[f64; 3]>,
@@ -55,15 +56,27 @@ pub struct Evaluation {
     /// Working mode 1..8.
     #[serde(with = "crate::app::format::ModeDef")]
     pub mode: WorkingMode,
-    /// Joint coordinates (m).
-    pub rho: [f64; 3],
-    /// Slider points A_i (m).
+    /// The actuated coordinates q_i (m, or rad for a 3-RRR).
+    pub q: [f64; 3],
+    /// The diagonal of B: b_i (m for a 3-PRR, 1 for a 3-RPR, m² for a 3-RRR).
+    #[serde(rename = "B_diag")]
+    pub b_diag: [f64; 3],
+    /// Joint coordinates rho_i (m): slider positions (3-PRR) or leg lengths
+    /// (3-RPR); absent for a 3-RRR.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rho: Option<[f64; 3]>,
+    /// The base-side joints A_i (m): sliders (3-PRR) or base pivots.
     pub a: [[f64; 2]; 3],
+    /// The elbows C_i of a 3-RRR (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c: Option<[[f64; 2]; 3]>,
     /// Platform points B_i (m).
     pub b: [[f64; 2]; 3],
-    /// m_i = l_i·e_i (m).
-    pub m: [f64; 3],
-    /// k_i = l_iᵀ·E·(p - b_i) (m²).
+    /// m_i = l_i·e_i (m), for a 3-PRR.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub m: Option<[f64; 3]>,
+    /// k_i = u_iᵀ·E·(P - B_i), the third entry of row i of A, u_i its first
+    /// two (m², or m for the unit legs of a 3-RPR).
     pub k_i: [f64; 3],
     /// A (rows).
     #[serde(rename = "A")]
@@ -91,7 +104,7 @@ pub struct Evaluation {
     pub char_len: f64,
     /// det A = 0 (kappa(Abar) <= 1e-9).
     pub parallel_singular: bool,
-    /// Some m_i = 0 (kappa(B) <= 1e-9).
+    /// Some b_i = 0 (kappa(B) <= 1e-9).
     pub serial_singular: bool,
     /// Statics, when loads were given.
     #[serde(skip_serializing_if = "Option::is_none", flatten)]
@@ -102,6 +115,7 @@ impl Evaluation {
     /// Evaluates the posture `q` (with loads, if any).
     pub fn of_posture(design: &Design, q: &Posture, load: Option<Load>) -> Evaluation {
         let jac = Jacobians::new(q, design.char_len());
+        let family = design.family();
         let statics = load.filter(|ld| ld.k.is_some() || ld.wrench.is_some()).map(|ld| {
             let st = ld.k.and_then(|k| Statics::new(&jac, k));
             let w = ld.wrench.map(Vector3::from);
@@ -123,10 +137,13 @@ impl Evaluation {
             y: q.pose.y,
             theta: q.pose.theta,
             mode: q.mode,
-            rho: q.rho,
+            q: q.q,
+            b_diag: q.diag_b,
+            rho: (family != Family::Rrr).then_some(q.q),
             a: q.a.map(|v| [v.x, v.y]),
+            c: (family == Family::Rrr).then(|| q.c.map(|v| [v.x, v.y])),
             b: q.b.map(|v| [v.x, v.y]),
-            m: q.m,
+            m: (family == Family::Prr).then_some(q.diag_b),
             k_i: jac.k(),
             matrix_a: jac.a_rows,
             matrix_kbar: jac.kbar().map(|k| to_rows(&k)),

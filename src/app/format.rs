@@ -12,7 +12,7 @@ use crate::analysis::approach::Target;
 use crate::analysis::grid::{Grid, Matrix};
 use crate::analysis::isotropy::IsotropicPose;
 use crate::analysis::maps::Indices;
-use crate::kinematics::design::RReading;
+use crate::kinematics::design::{Family, RReading};
 use crate::kinematics::dk::Assembly;
 use crate::kinematics::geometry::Pose;
 use crate::kinematics::mode::WorkingMode;
@@ -146,22 +146,40 @@ pub struct IndicesDef {
 }
 form!(IndicesDef, Indices);
 
-/// The form of [`Assembly`].
+/// An assembly mode as written: the pose, the residual, the working mode,
+/// the diagonal of B (`B_diag`, and as `m` for a 3-PRR, where b_i = m_i),
+/// det A and kappa(Abar).
 #[derive(Serialize)]
-#[serde(remote = "Assembly")]
-pub struct AssemblyDef {
+pub struct AssemblyOut {
     #[serde(flatten, with = "PoseDef")]
     pose: Pose,
     residual: f64,
     #[serde(with = "ModeDef")]
     mode: WorkingMode,
-    m: [f64; 3],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    m: Option<[f64; 3]>,
     #[serde(rename = "det_A")]
     det_a: f64,
     #[serde(rename = "kappa_A")]
     kappa_a: f64,
+    #[serde(rename = "B_diag")]
+    b_diag: [f64; 3],
 }
-form!(AssemblyDef, Assembly);
+
+impl AssemblyOut {
+    /// The record of `a`, a solution of a design of `family`.
+    pub fn of(family: Family, a: &Assembly) -> AssemblyOut {
+        AssemblyOut {
+            pose: a.pose,
+            residual: a.residual,
+            mode: a.mode,
+            m: (family == Family::Prr).then_some(a.diag_b),
+            det_a: a.det_a,
+            kappa_a: a.kappa_a,
+            b_diag: a.diag_b,
+        }
+    }
+}
 
 /// The form of [`IsotropicPose`].
 #[derive(Serialize)]

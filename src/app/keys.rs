@@ -201,19 +201,6 @@ pub fn check_sim_cost(steps: f64, what: &str) -> Result<(), KeyError> {
     }
 }
 
-/// A kappa* map needs infinite rails.
-pub fn no_stroke(kind: &str, design: &Design) -> Result<(), KeyError> {
-    match design.stroke() {
-        Some([lo, hi]) => Err(KeyError::new(
-            "kind",
-            format!(
-                "{kind} with design.stroke = [{lo}, {hi}] m: kappa* maps and the workspace polygon assume infinite rails (a stroke makes the reachable orientations depend on the working mode; not supported yet)"
-            ),
-        )),
-        None => Ok(()),
-    }
-}
-
 /// Whether a kind takes an orientation (`theta` in rad, or `theta_deg`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OrientationRule {
@@ -424,6 +411,24 @@ impl Range {
         match *self {
             Range::Steps([_, _, h]) => h,
             Range::One(_) => f64::INFINITY,
+        }
+    }
+
+    /// Checks a range of any finite values (a design key swept by `vary`;
+    /// each design is checked on its own), as the error of `key`.
+    pub fn check_finite(&self, key: &str) -> Result<(), String> {
+        match *self {
+            Range::One(v) if v.is_finite() => Ok(()),
+            Range::Steps([a, b, h]) if finite_all(&[a, b, h]) && b >= a && h > 0.0 => {
+                if (b - a) / h > 10_000.0 {
+                    Err(format!("{key}: more than 10 000 steps"))
+                } else {
+                    Ok(())
+                }
+            }
+            _ => Err(format!(
+                "{key}: expected a value or [start, stop, step] with start <= stop and step > 0, all finite"
+            )),
         }
     }
 

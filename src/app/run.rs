@@ -4,8 +4,7 @@
 
 use crate::app::output::{IoError, OutputError, Refused, Staging, write_json};
 use crate::app::progress::Progress;
-use crate::app::scenario::DesignSpec;
-use crate::app::scenario::Scenario;
+use crate::app::scenario::{DesignTable, Scenario};
 use crate::app::study::{Ctx, StudyError, StudyOutput, run_study};
 use crate::parallel::Parallelism;
 use serde::Serialize;
@@ -19,6 +18,9 @@ pub struct StudyRecord {
     pub name: String,
     /// Study kind.
     pub kind: String,
+    /// The design it ran on, when the file names its designs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design: Option<String>,
     /// Wall time (s).
     pub seconds: f64,
     /// What it wrote and found.
@@ -33,12 +35,18 @@ pub struct Summary {
     pub isoloci: &'static str,
     /// Scenario file.
     pub scenario: String,
-    /// The design as validated (R with its reading, L, stroke).
-    pub design: DesignSpec,
-    /// The rail offset d the design resolves to (m).
-    pub rail_offset: f64,
-    /// What is degenerate about the design (an empty workspace), for people
-    /// and scripts; each study lists its own in its record.
+    /// The design as validated (for the paper's: R with its reading, L,
+    /// stroke), when the file has one bare design table.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design: Option<DesignTable>,
+    /// The rail offset d the paper's design resolves to (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rail_offset: Option<f64>,
+    /// The named designs, as validated, by name.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub designs: Option<std::collections::BTreeMap<String, DesignTable>>,
+    /// What is degenerate about the designs (an empty workspace), for
+    /// people and scripts; each study lists its own in its record.
     pub warnings: Vec<String>,
     /// The studies, in order.
     pub studies: Vec<StudyRecord>,
@@ -126,7 +134,7 @@ pub fn run(
         });
         let t0 = Instant::now();
         let ctx = Ctx {
-            design: &scenario.design,
+            design: &spec.common().design,
             dir: staging.dir(),
             par: options.par,
             progress: options.progress,
@@ -138,16 +146,28 @@ pub fn run(
         studies.push(StudyRecord {
             name: spec.name().to_string(),
             kind: spec.kind().to_string(),
+            design: spec.common().design_name.clone(),
             seconds: t0.elapsed().as_secs_f64(),
             output,
         });
     }
+    let bare = scenario.designs.iter().find(|d| d.name.is_none());
+    let named: std::collections::BTreeMap<String, DesignTable> = scenario
+        .designs
+        .iter()
+        .filter_map(|d| Some((d.name.clone()?, d.table.clone())))
+        .collect();
     let summary = Summary {
         isoloci: env!("CARGO_PKG_VERSION"),
         scenario: scenario.path.display().to_string(),
-        design: DesignSpec::of(&scenario.design),
-        rail_offset: scenario.design.rail_offset(),
-        warnings: design_warnings(&scenario.design),
+        design: bare.map(|d| d.table.clone()),
+        rail_offset: bare.and_then(|d| d.design.paper()).map(|p| p.d),
+        designs: (!named.is_empty()).then_some(named),
+        warnings: scenario
+            .designs
+            .iter()
+            .flat_map(|d| design_warnings(d.name.as_deref(), &d.design))
+            .collect(),
         studies,
     };
     let report = report_md(scenario, &summary);
@@ -161,14 +181,18 @@ pub fn run(
     Ok(summary)
 }
 
-/// What is degenerate about the design itself.
-fn design_warnings(d: &crate::kinematics::design::Design) -> Vec<String> {
-    if d.stroke().is_none() && crate::kinematics::workspace::polygon(d).is_empty() {
+/// What is degenerate about a design itself (`name` when the file names
+/// it).
+fn design_warnings(name: Option<&str>, d: &crate::kinematics::design::Design) -> Vec<String> {
+    let which = name.map_or_else(String::new, |n| format!(" {n:?}"));
+    let empty = match d.paper() {
+        Some(p) if p.stroke.is_none() => crate::kinematics::workspace::polygon(d, p).is_empty(),
+        _ => false,
+    };
+    if let (true, Some(p)) = (empty, d.paper()) {
         vec![format!(
-            "the design's workspace is empty: with r = {} m, l = {} m and rail offset {} m no point is reachable at any orientation",
-            d.r(),
-            d.l(),
-            d.rail_offset()
+            "the design{which}'s workspace is empty: with r = {} m, l = {} m and rail offset {} m no point is reachable at any orientation",
+            p.r, p.l, p.d
         )]
     } else {
         Vec::new()
@@ -176,19 +200,32 @@ fn design_warnings(d: &crate::kinematics::design::Design) -> Vec<String> {
 }
 
 fn report_md(scenario: &Scenario, summary: &Summary) -> String {
-    let d = &scenario.design;
     let mut s = format!(
-        "# isoloci report: {}\n\nDesign: r = {} m, l = {} m, R = {} m read as the {} (rail offset d = {} m), L = {} m{}.\n\n",
-        scenario.path.display(),
-        d.r(),
-        d.l(),
-        d.big_r(),
-        d.reading().as_str(),
-        d.rail_offset(),
-        d.char_len(),
-        d.stroke()
-            .map_or_else(String::new, |[a, b]| format!(", stroke [{a}, {b}] m"))
+        "# isoloci report: {}
+
+",
+        scenario.path.display()
     );
+    for d in &scenario.designs {
+        match &d.name {
+            None => {
+                s += &format!(
+                    "Design: {}.
+
+",
+                    crate::app::text::design_sentence(&d.design)
+                )
+            }
+            Some(n) => {
+                s += &format!(
+                    "Design {n:?}: {}.
+
+",
+                    crate::app::text::design_sentence(&d.design)
+                )
+            }
+        }
+    }
     for w in &summary.warnings {
         s += &format!("**Warning:** {w}.\n\n");
     }

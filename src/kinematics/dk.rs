@@ -30,7 +30,7 @@
 //! to the platform) there is a continuum of poses: reported as
 //! [`DkError::Degenerate`].
 
-use crate::kinematics::design::Design;
+use crate::kinematics::design::{Design, Family, Legs};
 use crate::kinematics::error::Unreachable;
 use crate::kinematics::geometry::{Pose, V2, wrap_angle};
 use crate::kinematics::ik::platform_dirs;
@@ -67,8 +67,9 @@ pub struct Assembly {
     pub residual: f64,
     /// Working mode: the signs of `m_i` at this solution.
     pub mode: WorkingMode,
-    /// `m_i = l_i·e_i` (m).
-    pub m: [f64; 3],
+    /// The diagonal of B at this solution: `m_i = l_i·e_i` (m) for a
+    /// 3-PRR, b_i for the others.
+    pub diag_b: [f64; 3],
     /// det A (m⁴): its sign tells the two sides of a parallel singularity apart.
     pub det_a: f64,
     /// kappa(Abar) at this solution.
@@ -88,16 +89,25 @@ pub enum DkError {
     Degenerate,
 }
 
+/// The three-circle problem: the platform point i on the circle of centre
+/// `a[i]` and radius `lam[i]`.
 struct Problem<'a> {
     design: &'a Design,
+    /// Circle centres C_i (m).
     a: [V2; 3],
+    /// Circle radii lambda_i (m).
+    lam: [f64; 3],
+    /// Platform radii |beta_i| (m).
+    radius: [f64; 3],
+    /// The largest |beta_i| (m): weighs rotations in step lengths.
+    r: f64,
 }
 
 impl Problem<'_> {
     fn q(&self, theta: f64) -> [V2; 3] {
         let (s, c) = theta.sin_cos();
         let u = platform_dirs(self.design, c, s);
-        std::array::from_fn(|i| u[i] * self.design.r() - self.a[i])
+        std::array::from_fn(|i| u[i] * self.radius[i] - self.a[i])
     }
 
     /// `(F(theta), adj(M)·v, det M)`.
@@ -106,34 +116,35 @@ impl Problem<'_> {
         let d2 = q[1] - q[0];
         let d3 = q[2] - q[0];
         let n1 = q[0].norm_squared();
-        let v2 = -(q[1].norm_squared() - n1) / 2.0;
-        let v3 = -(q[2].norm_squared() - n1) / 2.0;
+        let lam = &self.lam;
+        // lambda_j² - lambda_1²: exactly 0 for equal radii (the 3-PRR).
+        let (dl2, dl3) = (lam[1] * lam[1] - lam[0] * lam[0], lam[2] * lam[2] - lam[0] * lam[0]);
+        let v2 = -(q[1].norm_squared() - n1 - dl2) / 2.0;
+        let v3 = -(q[2].norm_squared() - n1 - dl3) / 2.0;
         let det = d2.x * d3.y - d2.y * d3.x;
         let adj_v = V2::new(d3.y * v2 - d2.y * v3, -d3.x * v2 + d2.x * v3);
-        let l = self.design.l();
+        let l = lam[0];
         let f = (adj_v + q[0] * det).norm_squared() - l * l * det * det;
         (f, adj_v, det)
     }
 
-    /// Leg residuals `(|b_i - a_i|² - l²)/2` at `x = (px, py, theta)`.
+    /// Leg residuals `(|b_i - a_i|² - lambda_i²)/2` at `x = (px, py, theta)`.
     fn residual(&self, x: Vector3<f64>) -> Vector3<f64> {
         let q = self.q(x[2]);
         let p = V2::new(x[0], x[1]);
-        let l = self.design.l();
-        Vector3::from_fn(|i, _| ((p + q[i]).norm_squared() - l * l) / 2.0)
+        Vector3::from_fn(|i, _| ((p + q[i]).norm_squared() - self.lam[i] * self.lam[i]) / 2.0)
     }
 
     /// Jacobian of [`Self::residual`]: rows `[l_iᵀ, l_iᵀ·E·(b_i - p)]`, i.e. A.
     fn jacobian(&self, x: Vector3<f64>) -> Matrix3<f64> {
         let q = self.q(x[2]);
         let p = V2::new(x[0], x[1]);
-        let r = self.design.r();
         let (s, c) = x[2].sin_cos();
         let u = platform_dirs(self.design, c, s);
         let mut j = Matrix3::zeros();
         for i in 0..3 {
             let li = p + q[i];
-            let db = V2::new(-u[i].y, u[i].x) * r; // d b_i / d theta = E (b_i - p)
+            let db = V2::new(-u[i].y, u[i].x) * self.radius[i]; // d b_i / d theta = E (b_i - p)
             j[(i, 0)] = li.x;
             j[(i, 1)] = li.y;
             j[(i, 2)] = li.dot(&db);
@@ -175,7 +186,7 @@ impl Problem<'_> {
             };
             // Limit the step to the mechanism's size: Newton near a fold
             // without a solution would otherwise jump far away.
-            let n = step.xy().norm() + self.design.r() * step[2].abs();
+            let n = step.xy().norm() + self.r * step[2].abs();
             let step = if n > 0.5 * scale {
                 step * (0.5 * scale / n)
             } else {
@@ -193,11 +204,11 @@ impl Problem<'_> {
     fn hessian_vv(&self, x: Vector3<f64>, v: Vector3<f64>) -> Vector3<f64> {
         let q = self.q(x[2]);
         let p = V2::new(x[0], x[1]);
-        let r = self.design.r();
         let (s, c) = x[2].sin_cos();
         let u = platform_dirs(self.design, c, s);
         let vp = V2::new(v[0], v[1]);
         Vector3::from_fn(|i, _| {
+            let r = self.radius[i];
             let li = p + q[i];
             let db = V2::new(-u[i].y, u[i].x) * r;
             vp.norm_squared() + 2.0 * v[2] * vp.dot(&db) + v[2] * v[2] * (r * r - r * li.dot(&u[i]))
@@ -225,12 +236,13 @@ impl Problem<'_> {
         Some(x + v * (-2.0 * smin / curv))
     }
 
-    /// Max over legs of `||b_i - a_i| - l|` (m).
+    /// Max over legs of `||b_i - a_i| - lambda_i|` (m).
     fn leg_error(&self, x: Vector3<f64>) -> f64 {
         let q = self.q(x[2]);
         let p = V2::new(x[0], x[1]);
-        let l = self.design.l();
-        (0..3).map(|i| ((p + q[i]).norm() - l).abs()).fold(0.0, f64::max)
+        (0..3)
+            .map(|i| ((p + q[i]).norm() - self.lam[i]).abs())
+            .fold(0.0, f64::max)
     }
 
     /// Starting points for theta: p from the eliminated linear system and
@@ -245,16 +257,20 @@ impl Problem<'_> {
             }
         }
         let q = self.q(theta);
-        let l = self.design.l();
+        let l = self.lam[0];
         for j in [1, 2] {
-            // Circle i: centre -q_i, radius l.
+            // Circle i: centre -q_i, radius lambda_i.
             let (c1, c2) = (-q[0], -q[j]);
             let dv = c2 - c1;
             let dist = dv.norm();
             if dist == 0.0 {
                 continue;
             }
-            let along = dist / 2.0;
+            let along = if self.lam[j] == l {
+                dist / 2.0
+            } else {
+                (dist * dist + l * l - self.lam[j] * self.lam[j]) / (2.0 * dist)
+            };
             let h2 = l * l - along * along;
             let h = if h2 > 0.0 { h2.sqrt() } else { 0.0 };
             let mid = c1 + dv * (along / dist);
@@ -268,55 +284,112 @@ impl Problem<'_> {
     }
 }
 
+/// The circles of a joint vector: the centres C_i and radii lambda_i.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Circles {
+    /// Centres C_i (m): the sliders of a 3-PRR, the base pivots of a
+    /// 3-RPR, the elbows of a 3-RRR.
+    pub centre: [V2; 3],
+    /// Radii lambda_i (m).
+    pub radius: [f64; 3],
+    /// The base pivots A_i of a 3-RRR (its branch signs need them); the
+    /// centres otherwise.
+    pub base: [V2; 3],
+}
+
 impl Design {
-    /// Slider points `a_i` for joint coordinates `rho` (m), checked against
-    /// the stroke.
-    pub fn slider_points(&self, rho: [f64; 3]) -> Result<[V2; 3], Unreachable> {
-        for (i, &v) in rho.iter().enumerate() {
+    /// The circles the platform points lie on for joint coordinates `q`
+    /// (m, or rad for a 3-RRR), checked against the strokes.
+    pub fn circles(&self, q: [f64; 3]) -> Result<Circles, Unreachable> {
+        for (i, &v) in q.iter().enumerate() {
             if !v.is_finite() {
                 return Err(Unreachable::NotFinite);
             }
             self.check_stroke(i, v)?;
         }
-        Ok(std::array::from_fn(|i| self.rails()[i].point(rho[i])))
+        Ok(match self.legs() {
+            Legs::Prr(l) => {
+                let c = std::array::from_fn(|i| l[i].rail.point(q[i]));
+                Circles {
+                    centre: c,
+                    radius: l.map(|g| g.l),
+                    base: c,
+                }
+            }
+            Legs::Rpr(l) => Circles {
+                centre: l.map(|g| g.a),
+                radius: q,
+                base: l.map(|g| g.a),
+            },
+            Legs::Rrr(l) => Circles {
+                centre: std::array::from_fn(|i| {
+                    let (s, c) = q[i].sin_cos();
+                    l[i].a + V2::new(c, s) * l[i].l1
+                }),
+                radius: l.map(|g| g.l2),
+                base: l.map(|g| g.a),
+            },
+        })
     }
 
-    /// Every assembly mode for joint coordinates `rho` (m), sorted by theta.
-    pub fn direct(&self, rho: [f64; 3]) -> Result<Vec<Assembly>, DkError> {
-        let a = self.slider_points(rho)?;
-        // No assembly can exist if two sliders are further apart than two
-        // legs and the platform side between them (triangle inequality):
-        // the answer is exact, and it keeps far-away sliders from
-        // overflowing the elimination below.
-        let u = platform_dirs(self, 1.0, 0.0);
+    /// Slider points `a_i` of a 3-PRR for joint coordinates `rho` (m),
+    /// checked against the stroke (the centres of [`Design::circles`]).
+    pub fn slider_points(&self, rho: [f64; 3]) -> Result<[V2; 3], Unreachable> {
+        Ok(self.circles(rho)?.centre)
+    }
+
+    /// Every assembly mode for joint coordinates `q` (m, or rad for a
+    /// 3-RRR), sorted by theta.
+    pub fn direct(&self, q: [f64; 3]) -> Result<Vec<Assembly>, DkError> {
+        let circles = self.circles(q)?;
+        let (a, lam) = (circles.centre, circles.radius);
+        let radius = self.platform().radius;
+        // No assembly can exist if two circle centres are further apart
+        // than the two radii and the platform side between the points
+        // (triangle inequality), by more than two legs' accepted residuals
+        // (a stretched pair is exactly on the bound, and rounding may put it
+        // 1e-15 beyond): the answer is exact, and it keeps far-away centres
+        // from overflowing the elimination below.
+        let beta = self.platform().points();
+        let margin = 4.0 * ACCEPT_RESIDUAL * self.scale();
         for (i, j) in [(0, 1), (0, 2), (1, 2)] {
-            if (a[i] - a[j]).norm() > 2.0 * self.l() + self.r() * (u[i] - u[j]).norm() {
+            if (a[i] - a[j]).norm() > lam[i] + lam[j] + (beta[i] - beta[j]).norm() + margin {
                 return Ok(Vec::new());
             }
         }
-        // Architecture singularity: the slider triangle congruent to the
-        // platform triangle, a_i = t + r·R(phi)·n_i. Every pose with
-        // theta = phi and |p - t| = l closes the legs. F does not vanish
-        // identically there (only at theta = phi, to high order, where
-        // M(phi) = 0), so the test on F below never sees it.
-        {
+        // Architecture singularity: the centre triangle congruent to the
+        // platform triangle, C_i = t + R(phi)·beta_i, with equal radii.
+        // Every pose with theta = phi and |p - t| = lambda closes the legs.
+        // F does not vanish identically there (only at theta = phi, to high
+        // order, where M(phi) = 0), so the test on F below never sees it.
+        if lam[0] == lam[1] && lam[1] == lam[2] {
             let abar = (a[0] + a[1] + a[2]) / 3.0;
+            let bbar = (beta[0] + beta[1] + beta[2]) / 3.0;
             let (mut sn, mut cs) = (0.0, 0.0);
-            for (i, rail) in self.rails().iter().enumerate() {
-                let w = a[i] - abar;
-                sn += rail.n.x * w.y - rail.n.y * w.x;
-                cs += rail.n.dot(&w);
+            for i in 0..3 {
+                let (w, v) = (a[i] - abar, beta[i] - bbar);
+                sn += v.x * w.y - v.y * w.x;
+                cs += v.dot(&w);
             }
             let phi = sn.atan2(cs);
-            let u = platform_dirs(self, phi.cos(), phi.sin());
+            let (s, c) = phi.sin_cos();
             let dev = (0..3)
-                .map(|i| (a[i] - abar - u[i] * self.r()).norm())
+                .map(|i| {
+                    let v = beta[i] - bbar;
+                    (a[i] - abar - V2::new(c * v.x - s * v.y, s * v.x + c * v.y)).norm()
+                })
                 .fold(0.0, f64::max);
             if dev <= 1e-12 * self.scale() {
                 return Err(DkError::Degenerate);
             }
         }
-        let prob = Problem { design: self, a };
+        let prob = Problem {
+            design: self,
+            a,
+            lam,
+            radius,
+            r: self.platform().max_radius(),
+        };
         let scale = self.scale();
 
         // Fourier coefficients g_0..g_4 of F by a 16-point DFT (exact for
@@ -368,7 +441,7 @@ impl Design {
                 if res > ACCEPT_RESIDUAL * scale {
                     continue;
                 }
-                self.merge(&mut sols, &a, x, res);
+                self.merge(&mut sols, &circles, x, res);
             }
         }
         // A root next to a fold: Newton from the Aberth estimates (which
@@ -384,7 +457,7 @@ impl Design {
             if res > ACCEPT_RESIDUAL * scale {
                 continue;
             }
-            self.merge(&mut sols, &a, x, res);
+            self.merge(&mut sols, &circles, x, res);
         }
         sols.sort_by(|s, t| s.pose.theta.total_cmp(&t.pose.theta));
         Ok(sols)
@@ -392,41 +465,71 @@ impl Design {
 
     /// Adds the solution `x` with residual `res` to `sols`, or keeps the
     /// better of it and the copy already there.
-    fn merge(&self, sols: &mut Vec<Assembly>, a: &[V2; 3], x: Vector3<f64>, res: f64) {
+    fn merge(&self, sols: &mut Vec<Assembly>, circles: &Circles, x: Vector3<f64>, res: f64) {
         let pose = Pose::new(x[0], x[1], wrap_angle(x[2]));
         match sols.iter().position(|s| same(self, &s.pose, &pose)) {
-            Some(k) if res < sols[k].residual => sols[k] = self.assembly(a, pose, res),
+            Some(k) if res < sols[k].residual => sols[k] = self.assembly(circles, pose, res),
             Some(_) => {}
-            None => sols.push(self.assembly(a, pose, res)),
+            None => sols.push(self.assembly(circles, pose, res)),
         }
     }
 
-    fn assembly(&self, a: &[V2; 3], pose: Pose, residual: f64) -> Assembly {
+    fn assembly(&self, circles: &Circles, pose: Pose, residual: f64) -> Assembly {
         let (s, c) = pose.theta.sin_cos();
         let u = platform_dirs(self, c, s);
         let p = pose.p();
-        let b: [V2; 3] = std::array::from_fn(|i| p + u[i] * self.r());
-        let m: [f64; 3] = std::array::from_fn(|i| (b[i] - a[i]).dot(&self.rails()[i].e));
-        let mode = WorkingMode::from_signs(m);
-        let h = std::array::from_fn(|i| self.rails()[i].n.dot(&(b[i] - self.rails()[i].c)));
-        let rho = std::array::from_fn(|i| self.rails()[i].e.dot(&(a[i] - self.rails()[i].c)));
+        let radius = self.platform().radius;
+        let a = &circles.centre;
+        let b: [V2; 3] = std::array::from_fn(|i| p + u[i] * radius[i]);
+        // The row vectors of A and the entries of B at this pose (the same
+        // rule as the legs' own, from the circles rather than the joints).
+        let (l, diag_b, h): ([V2; 3], [f64; 3], [f64; 3]) = match self.legs() {
+            Legs::Prr(g) => (
+                std::array::from_fn(|i| b[i] - a[i]),
+                std::array::from_fn(|i| (b[i] - a[i]).dot(&g[i].rail.e)),
+                std::array::from_fn(|i| g[i].rail.n.dot(&(b[i] - g[i].rail.c))),
+            ),
+            Legs::Rpr(_) => (
+                std::array::from_fn(|i| (b[i] - a[i]) / (b[i] - a[i]).norm()),
+                [1.0; 3],
+                [0.0; 3],
+            ),
+            Legs::Rrr(_) => (
+                std::array::from_fn(|i| b[i] - a[i]),
+                std::array::from_fn(|i| crate::kinematics::geometry::cross(a[i] - circles.base[i], b[i] - a[i])),
+                [0.0; 3],
+            ),
+        };
+        let mode = match self.family() {
+            Family::Rpr => WorkingMode::ALL[0],
+            _ => WorkingMode::from_signs(diag_b),
+        };
+        let q = match self.legs() {
+            Legs::Prr(g) => std::array::from_fn(|i| g[i].rail.e.dot(&(a[i] - g[i].rail.c))),
+            Legs::Rpr(_) => circles.radius,
+            Legs::Rrr(_) => std::array::from_fn(|i| {
+                let d = a[i] - circles.base[i];
+                d.y.atan2(d.x)
+            }),
+        };
         let posture = crate::kinematics::ik::Posture {
             pose,
             mode,
-            rho,
-            a: *a,
+            q,
+            a: circles.base,
+            c: *a,
             b,
             u,
             h,
-            m,
-            l: [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            diag_b,
+            l,
         };
         let jac = Jacobians::new(&posture, self.char_len());
         Assembly {
             pose,
             residual,
             mode,
-            m,
+            diag_b,
             det_a: jac.det_a(),
             kappa_a: jac.kappa_a(),
         }
@@ -434,7 +537,8 @@ impl Design {
 }
 
 fn same(design: &Design, a: &Pose, b: &Pose) -> bool {
-    let dp = (a.p() - b.p()).norm() + design.r() * crate::kinematics::geometry::angle_diff(a.theta, b.theta).abs();
+    let dp = (a.p() - b.p()).norm()
+        + design.platform().max_radius() * crate::kinematics::geometry::angle_diff(a.theta, b.theta).abs();
     dp <= SAME_SOLUTION * design.scale()
 }
 

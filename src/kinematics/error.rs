@@ -56,6 +56,22 @@ pub enum Unreachable {
         /// Distance from rho to the stroke (m), > 0.
         excess: f64,
     },
+    /// A 3-RRR leg: |B_i - A_i| outside `[|l1 - l2|, l1 + l2]`.
+    #[error(
+        "leg {leg} cannot reach: |B_{leg} - A_{leg}| = {distance:.6e} m outside [{min:.6e}, {max:.6e}] m by {excess:.3e} m"
+    )]
+    OutOfReach {
+        /// Leg, 1-based.
+        leg: usize,
+        /// |B_i - A_i| (m).
+        distance: f64,
+        /// |l1 - l2| (m).
+        min: f64,
+        /// l1 + l2 (m).
+        max: f64,
+        /// Distance to the nearer bound (m), > 0.
+        excess: f64,
+    },
     /// A pose coordinate is NaN or infinite.
     #[error("pose is not finite")]
     NotFinite,

@@ -40,6 +40,8 @@ pub fn rail_angle(leg: usize) -> f64 {
 /// One rail: the line `{ c + s·e }`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rail {
+    /// Direction angle alpha_i (rad): `e = (cos alpha, sin alpha)`.
+    pub angle: f64,
     /// Unit direction `e_i` (positive rho moves A_i along it).
     pub e: V2,
     /// Outward unit normal `n_i` (also the platform direction `psi_i`).
@@ -51,10 +53,23 @@ pub struct Rail {
 impl Rail {
     /// Rail `leg` (0-based) at offset `d` (m) from O.
     pub fn new(leg: usize, d: f64) -> Rail {
-        let (s, c) = rail_angle(leg).sin_cos();
+        let angle = rail_angle(leg);
+        let (s, c) = angle.sin_cos();
         let e = V2::new(c, s);
         let n = V2::new(s, -c);
-        Rail { e, n, c: n * d }
+        Rail { angle, e, n, c: n * d }
+    }
+
+    /// The rail through `point` (where rho = 0) with direction angle
+    /// `angle` (rad).
+    pub fn through(point: V2, angle: f64) -> Rail {
+        let (s, c) = angle.sin_cos();
+        Rail {
+            angle,
+            e: V2::new(c, s),
+            n: V2::new(s, -c),
+            c: point,
+        }
     }
 
     /// Point of the rail at joint coordinate `rho` (m).

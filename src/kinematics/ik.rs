@@ -1,13 +1,18 @@
-//! Inverse kinematics (`docs/model.md`, "Inverse kinematics and
-//! working modes").
+//! Inverse kinematics of every family (`docs/model.md`, "Inverse
+//! kinematics and working modes"; each leg's solution is in
+//! [`crate::kinematics::legs`]).
 //!
-//! For a pose (x, y, theta): `h_i = n_i·(b_i - c_i)`, `s_i = e_i·(b_i - c_i)`;
-//! leg i reaches iff `|h_i| <= l`; then `m_i = sigma_i·sqrt(l² - h_i²)` and
-//! `rho_i = s_i - m_i`, so that `l_i = b_i - a_i = h_i·n_i + m_i·e_i`.
+//! For a pose (x, y, theta) the platform points are
+//! `B_i = P + radius_i·R(theta)·w_i`; each leg is solved for its B_i on the
+//! branch the working mode gives it. For the paper's 3-PRR:
+//! `h_i = n_i·(b_i - c_i)`, `s_i = e_i·(b_i - c_i)`; leg i reaches iff
+//! `|h_i| <= l`; then `m_i = sigma_i·sqrt(l² - h_i²)` and `rho_i = s_i - m_i`,
+//! so that `l_i = b_i - a_i = h_i·n_i + m_i·e_i`.
 
-use crate::kinematics::design::Design;
+use crate::kinematics::design::{Design, Legs};
 use crate::kinematics::error::Unreachable;
 use crate::kinematics::geometry::{Pose, V2};
+use crate::kinematics::legs::{Leg, LegState};
 use crate::kinematics::mode::WorkingMode;
 
 /// The full configuration of the mechanism at a reachable pose.
@@ -15,114 +20,76 @@ use crate::kinematics::mode::WorkingMode;
 pub struct Posture {
     /// The platform pose.
     pub pose: Pose,
-    /// The working mode (signs of m_i).
+    /// The working mode (signs of the b_i; WM1 for a 3-RPR).
     pub mode: WorkingMode,
-    /// Actuated joint coordinates rho_i (m), from each rail's mid-point along e_i.
-    pub rho: [f64; 3],
-    /// Slider points A_i (m).
+    /// Actuated joint coordinates q_i: rho_i (m) for PRR and RPR, the
+    /// proximal angles (rad, in (-pi, pi]) for RRR.
+    pub q: [f64; 3],
+    /// The base-side joint points A_i (m): the sliders of a 3-PRR, the base
+    /// pivots of a 3-RPR or 3-RRR.
     pub a: [V2; 3],
+    /// C_i, where the last link starts (m): the elbows of a 3-RRR, A_i
+    /// otherwise.
+    pub c: [V2; 3],
     /// Platform points B_i (m).
     pub b: [V2; 3],
-    /// Unit vectors from P to B_i.
+    /// Unit vectors `R(theta)·w_i` from P towards B_i.
     pub u: [V2; 3],
-    /// Signed distance of B_i from rail i along n_i (m).
+    /// For a 3-PRR, the signed distance of B_i from rail i along n_i (m).
     pub h: [f64; 3],
-    /// `m_i = l_i·e_i` (m): the diagonal of B.
-    pub m: [f64; 3],
-    /// Leg vectors `l_i = b_i - a_i` (m).
+    /// The diagonal of B: b_i (m_i = l_i·e_i for a 3-PRR, in m).
+    pub diag_b: [f64; 3],
+    /// The row vectors u_i of A: the leg vectors `l_i = b_i - a_i` of a
+    /// 3-PRR, the distal links `B_i - C_i` of a 3-RRR, the unit leg
+    /// directions of a 3-RPR.
     pub l: [V2; 3],
 }
 
 impl Posture {
-    /// Leg vector `l_i = b_i - a_i` (m) of leg `i` (0-based).
+    /// Row vector u_i (see [`Posture::l`]) of leg `i` (0-based).
     #[inline]
     pub fn leg(&self, i: usize) -> V2 {
         self.l[i]
     }
 }
 
-/// Platform unit vectors `u_i = R(theta)·n_i`, from `cos theta`, `sin theta`.
+/// Per leg at a pose: the platform points B_i, the points C_i the actuated
+/// joints place, and the leg states.
+pub(crate) type LegsAt = ([V2; 3], [V2; 3], [LegState; 3]);
+
+/// Platform unit vectors `u_i = R(theta)·w_i`, from `cos theta`, `sin theta`.
 #[inline]
 pub(crate) fn platform_dirs(design: &Design, cos_t: f64, sin_t: f64) -> [V2; 3] {
     let rot = |n: V2| V2::new(cos_t * n.x - sin_t * n.y, sin_t * n.x + cos_t * n.y);
-    let rails = design.rails();
-    [rot(rails[0].n), rot(rails[1].n), rot(rails[2].n)]
+    let w = &design.platform().dir;
+    [rot(w[0]), rot(w[1]), rot(w[2])]
 }
 
-/// One leg solved: B_i, h_i, s_i, m_i and the leg vector l_i (m).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Leg {
-    pub b: V2,
-    pub h: f64,
-    pub s: f64,
-    pub m: f64,
-    pub l: V2,
+/// The three legs solved at the platform directions `u` (the one place the
+/// inverse kinematics is assembled; `pin` as [`Leg::solve`]).
+#[inline(always)]
+pub(crate) fn solve_legs<L: Leg>(
+    legs: &[L; 3],
+    radius: &[f64; 3],
+    p: V2,
+    u: &[V2; 3],
+    sigma: [f64; 3],
+    pin: f64,
+) -> Result<([V2; 3], [LegState; 3]), Unreachable> {
+    let b = [p + u[0] * radius[0], p + u[1] * radius[1], p + u[2] * radius[2]];
+    let g = [
+        legs[0].solve(0, b[0], sigma[0], pin)?,
+        legs[1].solve(1, b[1], sigma[1], pin)?,
+        legs[2].solve(2, b[2], sigma[2], pin)?,
+    ];
+    Ok((b, g))
 }
 
 impl Design {
-    /// Solves leg `i` (0-based) for P = `p`, platform direction `u`, branch
-    /// `sigma`: the one place the inverse kinematics formula lives.
-    ///
-    /// `pin` (m, >= 0) accepts a leg that overshoots by at most that much and
-    /// pins it at `|h_i| = l` (m_i = 0): used at the ends of the reachable
-    /// orientation intervals, which are computed in closed form and may miss
-    /// the limit by a rounding error. 0 everywhere else.
+    /// The legs solved at `pose` on the branches of `mode`: platform points,
+    /// platform directions and leg states.
     #[inline(always)]
-    pub(crate) fn solve_leg(&self, i: usize, p: V2, u: V2, sigma: f64, pin: f64) -> Result<Leg, Unreachable> {
-        let rail = &self.rails()[i];
-        let l = self.l();
-        let b = p + u * self.r();
-        let rel = b - rail.c;
-        let mut h = rail.n.dot(&rel);
-        let s = rail.e.dot(&rel);
-        if h.abs() > l {
-            if h.abs() - l > pin {
-                return Err(Unreachable::TooFar {
-                    leg: i + 1,
-                    h_abs: h.abs(),
-                    l,
-                    excess: h.abs() - l,
-                });
-            }
-            h = l.copysign(h);
-        }
-        // (l - |h|)(l + |h|) keeps relative accuracy of m near |h| = l.
-        let m = sigma * ((l - h.abs()) * (l + h.abs())).sqrt();
-        if self.stroke().is_some() {
-            self.check_stroke(i, s - m)?;
-        }
-        // l_i = b_i - a_i = h_i·n_i + m_i·e_i, without the cancellation of b - a.
-        Ok(Leg {
-            b,
-            h,
-            s,
-            m,
-            l: rail.n * h + rail.e * m,
-        })
-    }
-
-    /// Checks joint coordinate `rho` (m) of leg `i` (0-based) against the
-    /// stroke, if the rails have one.
-    #[inline]
-    pub fn check_stroke(&self, i: usize, rho: f64) -> Result<(), Unreachable> {
-        match self.stroke() {
-            Some([lo, hi]) if !(lo..=hi).contains(&rho) => Err(Unreachable::Stroke {
-                leg: i + 1,
-                rho,
-                min: lo,
-                max: hi,
-                excess: if rho < lo { lo - rho } else { rho - hi },
-            }),
-            _ => Ok(()),
-        }
-    }
-
-    /// Inverse kinematics of `pose` in working mode `mode`.
-    ///
-    /// Fails with the first leg that cannot reach (lowest index), saying by
-    /// how much (`|h_i| - l`, or the distance to the stroke).
-    #[inline]
-    pub fn inverse(&self, pose: Pose, mode: WorkingMode) -> Result<Posture, Unreachable> {
+    pub(crate) fn legs_at(&self, pose: Pose, mode: WorkingMode, pin: f64) -> Result<LegsAt, Unreachable> {
         if !(pose.x.is_finite() && pose.y.is_finite() && pose.theta.is_finite()) {
             return Err(Unreachable::NotFinite);
         }
@@ -130,24 +97,51 @@ impl Design {
         let p = pose.p();
         let u = platform_dirs(self, cos_t, sin_t);
         let sigma = mode.signs();
-        let legs = [
-            self.solve_leg(0, p, u[0], sigma[0], 0.0)?,
-            self.solve_leg(1, p, u[1], sigma[1], 0.0)?,
-            self.solve_leg(2, p, u[2], sigma[2], 0.0)?,
-        ];
-        let rho = legs.map(|g| g.s - g.m);
-        let rails = self.rails();
+        let radius = &self.platform().radius;
+        let (b, g) = match self.legs() {
+            Legs::Prr(l) => solve_legs(l, radius, p, &u, sigma, pin)?,
+            Legs::Rpr(l) => solve_legs(l, radius, p, &u, sigma, pin)?,
+            Legs::Rrr(l) => solve_legs(l, radius, p, &u, sigma, pin)?,
+        };
+        Ok((b, u, g))
+    }
+
+    /// Inverse kinematics of `pose` in working mode `mode`.
+    ///
+    /// Fails with the first leg that cannot reach (lowest index), saying by
+    /// how much (`|h_i| - l`, the distance out of reach, or out of the
+    /// stroke).
+    #[inline]
+    pub fn inverse(&self, pose: Pose, mode: WorkingMode) -> Result<Posture, Unreachable> {
+        let (b, u, g) = self.legs_at(pose, mode, 0.0)?;
         Ok(Posture {
             pose,
             mode,
-            rho,
-            a: [rails[0].point(rho[0]), rails[1].point(rho[1]), rails[2].point(rho[2])],
-            b: legs.map(|g| g.b),
+            q: g.map(|s| s.q),
+            a: g.map(|s| s.a),
+            c: g.map(|s| s.c),
+            b,
             u,
-            h: legs.map(|g| g.h),
-            m: legs.map(|g| g.m),
-            l: legs.map(|g| g.l),
+            h: g.map(|s| s.h),
+            diag_b: g.map(|s| s.b),
+            l: g.map(|s| s.u),
         })
+    }
+
+    /// Checks joint coordinate `q` of leg `i` (0-based) against its range,
+    /// if it has one.
+    #[inline]
+    pub fn check_stroke(&self, i: usize, q: f64) -> Result<(), Unreachable> {
+        match self.leg_stroke(i) {
+            Some([lo, hi]) if !(lo..=hi).contains(&q) => Err(Unreachable::Stroke {
+                leg: i + 1,
+                rho: q,
+                min: lo,
+                max: hi,
+                excess: if q < lo { lo - q } else { q - hi },
+            }),
+            _ => Ok(()),
+        }
     }
 }
 
@@ -158,14 +152,14 @@ mod tests {
     #[test]
     fn legs_have_length_l_and_a_lies_on_its_rail() {
         let d = Design::new(1.0, 2.0, 1.0).unwrap();
+        let rails = d.rails().unwrap();
         for mode in WorkingMode::ALL {
             let q = d.inverse(Pose::new(0.2, -0.1, 0.3), mode).unwrap();
-            for i in 0..3 {
+            for (i, &rail) in rails.iter().enumerate() {
                 assert!((q.leg(i).norm() - 2.0).abs() < 1e-14);
-                let rail = d.rails()[i];
                 assert!(rail.n.dot(&(q.a[i] - rail.c)).abs() < 1e-14);
-                assert!((q.leg(i).dot(&rail.e) - q.m[i]).abs() < 1e-14);
-                assert_eq!(q.m[i].signum(), mode.signs()[i]);
+                assert!((q.leg(i).dot(&rail.e) - q.diag_b[i]).abs() < 1e-14);
+                assert_eq!(q.diag_b[i].signum(), mode.signs()[i]);
             }
         }
     }

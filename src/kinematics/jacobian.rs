@@ -11,7 +11,7 @@ use crate::kinematics::conditioning::{inverse_power_of_two, kappa_diag, kappa_ro
 
 use crate::kinematics::design::Design;
 use crate::kinematics::geometry::{Pose, cross, from_rows};
-use crate::kinematics::ik::{Posture, platform_dirs};
+use crate::kinematics::ik::Posture;
 use crate::kinematics::mode::WorkingMode;
 use nalgebra::{Matrix3, Vector3};
 
@@ -27,8 +27,8 @@ pub const SINGULAR_KAPPA: f64 = 1e-9;
 pub struct Jacobians {
     /// Rows `[l_ix, l_iy, -k_i]`: A (m, m, m²).
     pub a_rows: [[f64; 3]; 3],
-    /// Diagonal of B: `m_i` (m).
-    pub m: [f64; 3],
+    /// Diagonal of B: b_i (`m_i` for a 3-PRR, m; 1 for a 3-RPR).
+    pub diag_b: [f64; 3],
     /// Characteristic length L (m).
     pub char_len: f64,
 }
@@ -44,7 +44,7 @@ impl Jacobians {
                 a_row(q.l[1], p, q.b[1]),
                 a_row(q.l[2], p, q.b[2]),
             ],
-            m: q.m,
+            diag_b: q.diag_b,
             char_len,
         }
     }
@@ -61,7 +61,7 @@ impl Jacobians {
 
     /// B = diag(m_i).
     pub fn b(&self) -> Matrix3<f64> {
-        Matrix3::from_diagonal(&Vector3::from(self.m))
+        Matrix3::from_diagonal(&Vector3::from(self.diag_b))
     }
 
     /// Rows of Abar: A with the third column divided by L (all in m).
@@ -92,10 +92,10 @@ impl Jacobians {
     }
 
     fn row_scaled(&self, rows: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
-        if self.m.contains(&0.0) {
+        if self.diag_b.contains(&0.0) {
             return None;
         }
-        Some(std::array::from_fn(|i| rows[i].map(|v| v / self.m[i])))
+        Some(std::array::from_fn(|i| rows[i].map(|v| v / self.diag_b[i])))
     }
 
     /// det A (m⁴).
@@ -105,7 +105,7 @@ impl Jacobians {
 
     /// det B = m_1·m_2·m_3 (m³).
     pub fn det_b(&self) -> f64 {
-        self.m[0] * self.m[1] * self.m[2]
+        self.diag_b[0] * self.diag_b[1] * self.diag_b[2]
     }
 
     /// kappa(Abar).
@@ -116,7 +116,7 @@ impl Jacobians {
     /// kappa(B) = min|m_i| / max|m_i|.
     #[inline]
     pub fn kappa_b(&self) -> f64 {
-        kappa_diag(self.m)
+        kappa_diag(self.diag_b)
     }
 
     /// kappa(Kbar); 0 at a serial singularity.
@@ -134,7 +134,7 @@ impl Jacobians {
 
     #[inline]
     fn kbar_scaled_rows_of(&self, ab: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
-        let a = self.m.map(f64::abs);
+        let a = self.diag_b.map(f64::abs);
         let m_min = a[0].min(a[1]).min(a[2]);
         if m_min == 0.0 {
             return None;
@@ -146,9 +146,9 @@ impl Jacobians {
         let s = 1.0 / inverse_power_of_two(m_min);
         let row = |i: usize| {
             [
-                ab[i][0] * s / self.m[i],
-                ab[i][1] * s / self.m[i],
-                ab[i][2] * s / self.m[i],
+                ab[i][0] * s / self.diag_b[i],
+                ab[i][1] * s / self.diag_b[i],
+                ab[i][2] * s / self.diag_b[i],
             ]
         };
         Some([row(0), row(1), row(2)])
@@ -258,24 +258,16 @@ impl Design {
         self.jacobians_pinned(pose, mode, 0.0)
     }
 
-    /// [`Design::jacobians_at`], accepting legs that overshoot `|h_i| = l` by
-    /// at most `pin` (m) as exactly at the limit (m_i = 0): for the ends of
-    /// the reachable orientation intervals.
+    /// [`Design::jacobians_at`], accepting legs that miss their reach by at
+    /// most `pin` (m) as exactly at the limit: for the ends of the reachable
+    /// orientation intervals.
     #[inline(always)]
     pub fn jacobians_pinned(&self, pose: Pose, mode: WorkingMode, pin: f64) -> Option<Jacobians> {
-        if !(pose.x.is_finite() && pose.y.is_finite() && pose.theta.is_finite()) {
-            return None;
-        }
-        let (sin_t, cos_t) = pose.theta.sin_cos();
+        let (b, _, g) = self.legs_at(pose, mode, pin).ok()?;
         let p = pose.p();
-        let u = platform_dirs(self, cos_t, sin_t);
-        let sigma = mode.signs();
-        let g0 = self.solve_leg(0, p, u[0], sigma[0], pin).ok()?;
-        let g1 = self.solve_leg(1, p, u[1], sigma[1], pin).ok()?;
-        let g2 = self.solve_leg(2, p, u[2], sigma[2], pin).ok()?;
         Some(Jacobians {
-            a_rows: [a_row(g0.l, p, g0.b), a_row(g1.l, p, g1.b), a_row(g2.l, p, g2.b)],
-            m: [g0.m, g1.m, g2.m],
+            a_rows: [a_row(g[0].u, p, b[0]), a_row(g[1].u, p, b[1]), a_row(g[2].u, p, b[2])],
+            diag_b: [g[0].b, g[1].b, g[2].b],
             char_len: self.char_len(),
         })
     }

@@ -10,6 +10,7 @@ pub mod error;
 pub mod geometry;
 pub mod ik;
 pub mod jacobian;
+pub mod legs;
 pub mod mode;
 pub mod statics;
 pub mod workspace;

@@ -43,13 +43,17 @@ impl Statics {
 /// a parallel singularity (A not invertible). At a serial singularity of
 /// leg i, f_i = 0: the rail carries that leg's load.
 pub fn actuator_forces(jac: &Jacobians, w: Vector3<f64>) -> Option<Vector3<f64>> {
-    // K⁻ᵀ = (B⁻¹A)⁻ᵀ = A⁻ᵀ·B, which stays finite when some m_i = 0.
+    // K⁻ᵀ = (B⁻¹A)⁻ᵀ = B·A⁻ᵀ, which stays finite when some b_i = 0.
     let a_t = jac.a().transpose();
     let y = a_t.lu().solve(&w)?; // A⁻ᵀ w
     if !y.iter().all(|v| v.is_finite()) {
         return None;
     }
-    Some(-Vector3::new(jac.m[0] * y[0], jac.m[1] * y[1], jac.m[2] * y[2]))
+    Some(-Vector3::new(
+        jac.diag_b[0] * y[0],
+        jac.diag_b[1] * y[1],
+        jac.diag_b[2] * y[2],
+    ))
 }
 
 /// `T = diag(1, 1, L)` normalisation of a Cartesian stiffness:

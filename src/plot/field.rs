@@ -249,13 +249,14 @@ impl FieldFigure<'_> {
         // The background where there is no data.
         fill_cells(pen, view, g, |c| colour(panel.values[c]))?;
         // Rails: dark on a light casing, legible on every colour of the map.
-        for rail in self.design.rails() {
+        for rail in self.design.rails().iter().flatten() {
             if let Some((a, b)) = line_across(rail.c, rail.e, &view.data) {
                 let (pa, pb) = (view.map(a), view.map(b));
                 pen.path(&[pa, pb], rgba(WHITE, 0.6), 4)?;
                 pen.path(&[pa, pb], rgba(RAIL, 1.0), 2)?;
             }
         }
+        draw_pivots(pen, view, self.design)?;
         // Flagged cells: a cross in the ink that reads on the cell's colour.
         if !panel.flagged.is_empty() {
             let cell_px = (view.px.width() / g.nx as f64).min(view.px.height() / g.ny as f64);

@@ -2,7 +2,8 @@
 
 use super::*;
 
-/// One legend entry: a line sample in `color`, an optional point marker.
+/// One legend entry: a line sample in `color` (none when `width` is 0), an
+/// optional point marker.
 pub(super) struct Entry {
     pub(super) name: String,
     pub(super) color: RGBColor,
@@ -61,7 +62,9 @@ pub(super) fn draw_legend<DB: DrawingBackend>(pen: &Pen<DB>, at: &Bbox, entries:
     for (k, e) in entries.iter().enumerate() {
         let y = at.y0 + 8.0 + 14.0 + k as f64 * 28.0;
         let (x0, x1) = (at.x0 + 14.0, at.x0 + 14.0 + 44.0);
-        pen.path(&[(x0, y), (x1, y)], rgba(e.color, 1.0), e.width)?;
+        if e.width > 0 {
+            pen.path(&[(x0, y), (x1, y)], rgba(e.color, 1.0), e.width)?;
+        }
         if let Some(shape) = e.marker {
             marker(pen, ((x0 + x1) / 2.0, y), shape, e.color)?;
         }

@@ -16,11 +16,9 @@ impl<'a> LociFigure<'a> {
         families: &'a [Polylines],
         title: &'a str,
     ) -> Result<LociFigure<'a>, PlotError> {
-        // The rail triangle: its vertices sit at 2d from O, opposite each normal.
-        let d = design.rail_offset();
-        let triangle = design.rails().map(|r| (-r.n.x * 2.0 * d, -r.n.y * 2.0 * d));
         let pts = families.iter().flat_map(|f| f.lines.iter().flatten().copied());
-        let b = Bbox::of_points(pts.chain(triangle)).ok_or_else(|| PlotError("loci: nothing finite to draw".into()))?;
+        let b = Bbox::of_points(pts.chain(base_outline(design)))
+            .ok_or_else(|| PlotError("loci: nothing finite to draw".into()))?;
         let pad = 0.08 * b.width().max(b.height());
         let data = b.grown(pad);
         let scale = (900.0 / data.width()).min(900.0 / data.height());
@@ -67,7 +65,7 @@ impl Figure for LociFigure<'_> {
         )?;
         let mut avoid: Vec<Bbox> = Vec::new();
         let mut occupied: Vec<Pt> = Vec::new();
-        for (i, rail) in self.design.rails().iter().enumerate() {
+        for (i, rail) in self.design.rails().iter().flatten().enumerate() {
             if let Some((a, b)) = line_across(rail.c, rail.e, &self.data) {
                 let (pa, pb) = (view.map(a), view.map(b));
                 pen.path(&[pa, pb], rgba(RAIL, 1.0), 3)?;
@@ -77,23 +75,33 @@ impl Figure for LociFigure<'_> {
                 }
             }
             // "rail i" just outside the triangle, beside the rail's mid-point.
-            let d = self.design.rail_offset();
+            let d = self.design.paper().map_or(rail.c.norm(), |p| p.d);
             let at = rail.c + rail.e * (0.55 * d) + rail.n * (22.0 * view.m_per_px());
             let c = view.map((at.x, at.y));
-            let text = format!("rail {}", i + 1);
-            let (tw, th) = pen.text_size(&text, 18.0)?;
-            let b = Bbox::around(c, tw + 6.0, th + 4.0);
-            if b.inside(&view.px) {
-                pen.rect(&b, rgba(WHITE, 0.8), true, 0)?;
-                pen.text(&text, c, 18.0, RAIL, HPos::Center, VPos::Center)?;
-                avoid.push(b);
+            avoid.extend(label(&pen, &view, &format!("rail {}", i + 1), c)?);
+        }
+        for (i, a) in pivots(self.design).iter().enumerate() {
+            let c = view.map((a.x, a.y));
+            if view.px.grown(-14.0).contains(c) {
+                draw_pivot(&pen, c)?;
+                avoid.push(Bbox::around((c.0, c.1 + 7.0), 34.0, 30.0));
+                avoid.extend(label(&pen, &view, &format!("A{}", i + 1), (c.0 + 26.0, c.1 - 12.0))?);
             }
         }
-        let mut entries = vec![Entry {
-            name: "rails".into(),
-            color: RAIL,
-            width: 3,
-            marker: None,
+        let mut entries = vec![if self.design.rails().is_some() {
+            Entry {
+                name: "rails".into(),
+                color: RAIL,
+                width: 3,
+                marker: None,
+            }
+        } else {
+            Entry {
+                name: "base pivots".into(),
+                color: RAIL,
+                width: 0,
+                marker: Some(2),
+            }
         }];
         for (k, fam) in self.families.iter().enumerate() {
             let color = PALETTE[k % PALETTE.len()];
@@ -116,4 +124,46 @@ impl Figure for LociFigure<'_> {
         draw_legend(&pen, &at, &entries)?;
         pen.rect(&view.px, rgba(INK, 1.0), false, 1)
     }
+}
+
+/// Points the loci figure must show besides the loci: the vertices of the
+/// rail triangle of a 3-PRR (for the paper's design at 2d from O, opposite
+/// each normal; otherwise where two rails cross, within reach of the
+/// design), or the base pivots.
+fn base_outline(design: &Design) -> Vec<Pt> {
+    if let Some(p) = design.paper()
+        && let Some(rails) = design.rails()
+    {
+        return rails.iter().map(|r| (-r.n.x * 2.0 * p.d, -r.n.y * 2.0 * p.d)).collect();
+    }
+    let Some(rails) = design.rails() else {
+        return pivots(design).iter().map(|a| (a.x, a.y)).collect();
+    };
+    let reach = 2.0 * design.scale();
+    let mut pts = Vec::new();
+    for i in 0..3 {
+        let (r, s) = (rails[i], rails[(i + 1) % 3]);
+        // r.c + t·r.e on rail s: s.n·(r.c + t·r.e - s.c) = 0.
+        let den = s.n.dot(&r.e);
+        if den.abs() > 1e-9 {
+            let x = r.c + r.e * (s.n.dot(&(s.c - r.c)) / den);
+            if x.norm() <= reach {
+                pts.push((x.x, x.y));
+            }
+        }
+    }
+    pts
+}
+
+/// A label with a light backing at pixel `c`, if it fits in the plot;
+/// returns its box.
+fn label<DB: DrawingBackend>(pen: &Pen<DB>, view: &View, text: &str, c: Pt) -> Result<Option<Bbox>, PlotError> {
+    let (tw, th) = pen.text_size(text, 18.0)?;
+    let b = Bbox::around(c, tw + 6.0, th + 4.0);
+    if b.inside(&view.px) {
+        pen.rect(&b, rgba(WHITE, 0.8), true, 0)?;
+        pen.text(text, c, 18.0, RAIL, HPos::Center, VPos::Center)?;
+        return Ok(Some(b));
+    }
+    Ok(None)
 }

@@ -67,15 +67,16 @@ impl<'a> MapFigure<'a> {
         } else {
             (640.0, 760.0)
         };
-        let scale = maps
+        let boxes: Vec<Bbox> = maps.iter().map(|m| view_box(m)).collect();
+        let scale = boxes
             .iter()
-            .map(|m| (max_w / (m.grid.x1 - m.grid.x0)).min(max_h / (m.grid.y1 - m.grid.y0)))
+            .map(|b| (max_w / b.width()).min(max_h / b.height()))
             .fold(f64::INFINITY, f64::min);
-        let plot: Vec<(u32, u32)> = maps
+        let plot: Vec<(u32, u32)> = boxes
             .iter()
-            .map(|m| {
-                let w = ((m.grid.x1 - m.grid.x0) * scale).round().clamp(40.0, max_w);
-                let h = ((m.grid.y1 - m.grid.y0) * scale).round().clamp(40.0, max_h);
+            .map(|b| {
+                let w = (b.width() * scale).round().clamp(40.0, max_w);
+                let h = (b.height() * scale).round().clamp(40.0, max_h);
                 (w as u32, h as u32)
             })
             .collect();
@@ -114,12 +115,7 @@ impl Figure for MapFigure<'_> {
             let y_off = TITLE_H + panel_title_h;
             let chart_h = PLOT_TOP + ph + X_AXIS_H;
             let area = root.clone().shrink((x_off, y_off), (chart_w, chart_h));
-            let data = Bbox {
-                x0: map.grid.x0,
-                x1: map.grid.x1,
-                y0: map.grid.y0,
-                y1: map.grid.y1,
-            };
+            let data = view_box(map);
             if let Some(t) = self.panel_titles.get(k) {
                 let size = pen.fitting(t, 24.0, pw as f64)?;
                 let cx = (x_off + Y_AXIS_W + pw / 2) as f64;
@@ -202,6 +198,35 @@ impl Obstacles {
     }
 }
 
+/// The data box a map panel shows: the map's grid, and for a 3-RPR or
+/// 3-RRR also its base pivots and the joints of the mechanism at the best
+/// cell (a 3-PRR's rails cross the grid anyway), with a margin.
+pub(super) fn view_box(map: &KappaMap) -> Bbox {
+    let g = &map.grid;
+    let grid = Bbox {
+        x0: g.x0,
+        x1: g.x1,
+        y0: g.y0,
+        y1: g.y1,
+    };
+    if map.design.rails().is_some() {
+        return grid;
+    }
+    let mut pts: Vec<Pt> = vec![(g.x0, g.y0), (g.x1, g.y1)];
+    pts.extend(pivots(&map.design).iter().map(|a| (a.x, a.y)));
+    if let Some((pose, _)) = map.best()
+        && let Ok(q) = map.design.inverse(pose, map.mode)
+    {
+        pts.extend(q.c.iter().chain(&q.b).map(|v| (v.x, v.y)));
+    }
+    match Bbox::of_points(pts) {
+        Some(b) if b.width() > grid.width() * 1.0001 || b.height() > grid.height() * 1.0001 => {
+            b.grown(0.06 * b.width().max(b.height()))
+        }
+        _ => grid,
+    }
+}
+
 pub(super) fn draw_map_panel<DB: DrawingBackend>(pen: &Pen<DB>, map: &KappaMap, view: &View) -> Result<(), PlotError> {
     let g = &map.grid;
     let data = view.data;
@@ -213,7 +238,7 @@ pub(super) fn draw_map_panel<DB: DrawingBackend>(pen: &Pen<DB>, map: &KappaMap, 
 
     let mut obstacles = Obstacles::default();
     // Rails, across the plotted box.
-    for rail in map.design.rails() {
+    for rail in map.design.rails().iter().flatten() {
         if let Some((a, b)) = line_across(rail.c, rail.e, &data) {
             let (pa, pb) = (view.map(a), view.map(b));
             pen.path(&[pa, pb], rgba(RAIL, 0.9), 2)?;
@@ -237,8 +262,8 @@ pub(super) fn draw_map_panel<DB: DrawingBackend>(pen: &Pen<DB>, map: &KappaMap, 
         }
     }
 
-    // The platform at the best pose: triangle B1B2B3, legs A_iB_i, sliders on
-    // the rails, and P.
+    // The mechanism at the best pose: triangle B1B2B3, the legs (A_iB_i with
+    // sliders on the rails, telescopic A_iB_i, or A_iC_iB_i) and P.
     if let Some((pose, _)) = map.best()
         && let Ok(q) = map.design.inverse(pose, map.mode)
     {
@@ -249,10 +274,8 @@ pub(super) fn draw_map_panel<DB: DrawingBackend>(pen: &Pen<DB>, map: &KappaMap, 
         if tri.iter().all(|&p| data.contains(p)) {
             pen.polygon(&fill, rgba(WHITE, 0.35))?;
         }
-        let mut segments: Vec<Vec<Pt>> = Vec::new();
-        for i in 0..3 {
-            segments.push(vec![to(q.a[i]), to(q.b[i])]);
-        }
+        let family = map.design.family();
+        let segments: Vec<Vec<Pt>> = leg_links(family, &q).iter().map(|&[a, b]| vec![to(a), to(b)]).collect();
         for piece in segments.iter().chain(std::iter::once(&tri)) {
             for part in clip_polyline(piece, &data) {
                 let px: Vec<Pt> = part.iter().map(|&p| view.map(p)).collect();
@@ -261,24 +284,35 @@ pub(super) fn draw_map_panel<DB: DrawingBackend>(pen: &Pen<DB>, map: &KappaMap, 
                 obstacles.hard_segments.extend(px.windows(2).map(|w| (w[0], w[1])));
             }
         }
-        for (i, rail) in map.design.rails().iter().enumerate() {
-            // Slider block along the rail, 26 x 14 px.
-            let (hl, hw) = (13.0 * mpp, 7.0 * mpp);
-            let corners: Vec<Pt> = [(-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw)]
-                .iter()
-                .map(|&(s, t)| to(q.a[i] + rail.e * s + rail.n * t))
-                .collect();
-            if corners.iter().all(|&p| data.contains(p)) {
-                let px: Vec<Pt> = corners.iter().map(|&p| view.map(p)).collect();
-                pen.polygon(&px, rgba(INK, 1.0))?;
-                let mut ring = px.clone();
-                ring.push(px[0]);
-                pen.path(&ring, rgba(WHITE, 1.0), 1)?;
-                obstacles
-                    .hard_boxes
-                    .push(Bbox::around(view.map(to(q.a[i])), 28.0, 28.0));
+        for [a, b] in (0..3).filter_map(|i| cylinder(&map.design, &q, i)) {
+            for part in clip_polyline(&[to(a), to(b)], &data) {
+                let px: Vec<Pt> = part.iter().map(|&p| view.map(p)).collect();
+                pen.path(&px, rgba(WHITE, 0.9), 13)?;
+                pen.path(&px, rgba(INK, 1.0), 9)?;
             }
-            for joint in [q.a[i], q.b[i]] {
+        }
+        obstacles.hard_boxes.extend(draw_pivots(pen, view, &map.design)?);
+        let rails = map.design.rails();
+        for i in 0..3 {
+            if let Some(rail) = rails.map(|r| r[i]) {
+                // Slider block along the rail, 26 x 14 px.
+                let (hl, hw) = (13.0 * mpp, 7.0 * mpp);
+                let corners: Vec<Pt> = [(-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw)]
+                    .iter()
+                    .map(|&(s, t)| to(q.a[i] + rail.e * s + rail.n * t))
+                    .collect();
+                if corners.iter().all(|&p| data.contains(p)) {
+                    let px: Vec<Pt> = corners.iter().map(|&p| view.map(p)).collect();
+                    pen.polygon(&px, rgba(INK, 1.0))?;
+                    let mut ring = px.clone();
+                    ring.push(px[0]);
+                    pen.path(&ring, rgba(WHITE, 1.0), 1)?;
+                    obstacles
+                        .hard_boxes
+                        .push(Bbox::around(view.map(to(q.a[i])), 28.0, 28.0));
+                }
+            }
+            for joint in joints(family, &q, i) {
                 let c = view.map(to(joint));
                 if view.px.grown(-6.0).contains(c) {
                     pen.circle(c, 5, WHITE, INK)?;

@@ -32,6 +32,7 @@ mod field;
 mod legend;
 mod loci;
 mod map;
+mod mechanism;
 use canvas::*;
 use colours::*;
 use curves::*;
@@ -39,6 +40,7 @@ use field::*;
 use legend::*;
 use loci::*;
 use map::*;
+use mechanism::*;
 
 /// Why a figure could not be drawn or written.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

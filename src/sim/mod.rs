@@ -168,6 +168,14 @@ pub enum SimError {
     /// The pose cannot be assembled in the requested working mode.
     #[error("pose unreachable: {0}")]
     Unreachable(#[from] Unreachable),
+    /// The design is not of a family the simulator builds.
+    #[error(
+        "the simulator builds 3-PRR mechanisms; this design is a 3-{family} (every analysis accepts it, the physics model does not yet)"
+    )]
+    Family {
+        /// The design's family.
+        family: &'static str,
+    },
     /// A setting is out of range.
     #[error("sim setting {field} = {value}: expected {expected}")]
     BadSettings {

@@ -6,10 +6,11 @@
 //! glam vectors happens in this file (`to_glam`, `from_glam`).
 
 use super::SimError;
-use crate::kinematics::design::Design;
+use crate::kinematics::design::{Design, Legs};
 use crate::kinematics::error::number;
-use crate::kinematics::geometry::{Pose, V2, angle_diff, rail_angle};
+use crate::kinematics::geometry::{Pose, Rail, V2, angle_diff};
 use crate::kinematics::ik::Posture;
+use crate::kinematics::legs::PrrLeg;
 use crate::kinematics::mode::WorkingMode;
 use rapier2d_f64::prelude::{
     GenericJoint, ImpulseJointHandle, IntegrationParameters, JointAxis, MassProperties, MotorModel,
@@ -81,11 +82,20 @@ impl Default for MassModel {
     }
 }
 
+/// The legs of a 3-PRR design (the family the simulator builds).
+pub(crate) fn prr_legs(design: &Design) -> Option<[PrrLeg; 3]> {
+    match design.legs() {
+        Legs::Prr(l) => Some(*l),
+        _ => None,
+    }
+}
+
 impl MassModel {
-    /// The three inertias `[slider, link, platform]` (kg·m²) for `design`.
+    /// The three inertias `[slider, link, platform]` (kg·m²) for `design`
+    /// (r its platform's mean radius, l its longest link).
     pub fn inertias(&self, design: &Design) -> [f64; 3] {
-        let r = design.r();
-        let l = design.l();
+        let r = design.platform().mean_radius();
+        let l = prr_legs(design).map_or(r, |legs| legs.iter().map(|g| g.l).fold(0.0, f64::max));
         [
             self.slider_inertia
                 .unwrap_or(self.slider_mass * (r / 4.0).powi(2) / 2.0),
@@ -272,6 +282,7 @@ enum Actuators {
 pub struct Mechanism {
     world: PhysicsWorld,
     design: Design,
+    legs: [PrrLeg; 3],
     settings: SimSettings,
     mode: WorkingMode,
     theta0: f64,
@@ -375,7 +386,7 @@ impl Bodies {
 
 /// The joints of one mechanism at its posture, for each topology.
 struct Joints<'a> {
-    design: &'a Design,
+    legs: [PrrLeg; 3],
     q: &'a Posture,
     s: &'a SimSettings,
 }
@@ -405,14 +416,15 @@ impl Joints<'_> {
     /// e_i, frame2 on the slider at `anchor2` with the same world direction.
     /// The joint coordinate is e_i·(A_i - c_i) = rho_i (impulse joint).
     fn prismatic(&self, i: usize, anchor2: V2) -> GenericJoint {
-        let rot = Rotation::new(rail_angle(i));
+        let rail = self.legs[i].rail;
+        let rot = Rotation::new(rail.angle);
         let mut j: GenericJoint = PrismaticJointBuilder::new(Vector::X)
             .contacts_enabled(false)
             .motor_model(MotorModel::ForceBased)
-            .motor_position(self.q.rho[i], self.s.k[i], self.s.c[i])
+            .motor_position(self.q.q[i], self.s.k[i], self.s.c[i])
             .build()
             .into();
-        j.local_frame1 = GPose::from_parts(to_glam(self.design.rails()[i].c), rot);
+        j.local_frame1 = GPose::from_parts(to_glam(rail.c), rot);
         j.local_frame2 = GPose::from_parts(to_glam(anchor2), rot);
         j
     }
@@ -455,7 +467,7 @@ impl Joints<'_> {
     fn ground_rooted(&self, world: &mut PhysicsWorld, b: &Bodies) -> Actuators {
         // Multibody coordinates start at 0: put the slider's anchor at
         // c_i - A_i in its own frame, so q_i = rho_i - rho_i(build).
-        let rails = self.design.rails();
+        let rails = self.legs.map(|g| g.rail);
         let mut handles = Vec::with_capacity(3);
         for (i, rail) in rails.iter().enumerate() {
             let mut pj = self.prismatic(i, rail.c - self.q.a[i]);
@@ -517,11 +529,20 @@ impl Mechanism {
                 "finite masses > 0 (kg)",
             ));
         }
+        let legs = prr_legs(design).ok_or(SimError::Family {
+            family: design.family().as_str(),
+        })?;
         let q = design.inverse(pose, mode)?;
-        Ok(Mechanism::from_posture(design, &q, settings, slider_masses))
+        Ok(Mechanism::from_posture(design, legs, &q, settings, slider_masses))
     }
 
-    fn from_posture(design: &Design, q: &Posture, s: &SimSettings, slider_masses: [f64; 3]) -> Mechanism {
+    fn from_posture(
+        design: &Design,
+        legs: [PrrLeg; 3],
+        q: &Posture,
+        s: &SimSettings,
+        slider_masses: [f64; 3],
+    ) -> Mechanism {
         let mut world = PhysicsWorld {
             gravity: Vector::ZERO,
             integration_parameters: IntegrationParameters {
@@ -534,10 +555,10 @@ impl Mechanism {
             ..PhysicsWorld::default()
         };
         let bodies = Bodies::insert(&mut world, design, q, s, slider_masses);
-        let joints = Joints { design, q, s };
+        let joints = Joints { legs, q, s };
         let (actuators, rho0) = match s.topology {
             Topology::PlatformRooted => (joints.platform_rooted(&mut world, &bodies), [0.0; 3]),
-            Topology::GroundRooted => (joints.ground_rooted(&mut world, &bodies), q.rho),
+            Topology::GroundRooted => (joints.ground_rooted(&mut world, &bodies), q.q),
             Topology::AllImpulse => (joints.all_impulse(&mut world, &bodies), [0.0; 3]),
         };
         // rapier gives every multibody revolute DoF a damping of 0.1 N·m·s;
@@ -559,6 +580,7 @@ impl Mechanism {
         Mechanism {
             world,
             design: design.clone(),
+            legs,
             settings: *s,
             mode: q.mode,
             theta0: q.pose.theta,
@@ -570,7 +592,7 @@ impl Mechanism {
             platform_anchor,
             link_anchor_b,
             rho0,
-            targets: q.rho,
+            targets: q.q,
             target_vels: [0.0; 3],
             wrench: [0.0; 3],
             steps: 0,
@@ -580,6 +602,16 @@ impl Mechanism {
     /// The design simulated.
     pub fn design(&self) -> &Design {
         &self.design
+    }
+
+    /// The rails.
+    fn rails(&self) -> [Rail; 3] {
+        self.legs.map(|g| g.rail)
+    }
+
+    /// The link lengths l_i (m).
+    fn lengths(&self) -> [f64; 3] {
+        self.legs.map(|g| g.l)
     }
 
     /// The settings the mechanism was built with.
@@ -639,7 +671,7 @@ impl Mechanism {
             }
             Actuators::Kinematic => {
                 for (i, &r) in rho.iter().enumerate() {
-                    let a = self.design.rails()[i].point(r);
+                    let a = self.rails()[i].point(r);
                     if let Some(b) = self.world.bodies.get_mut(self.sliders[i]) {
                         b.set_next_kinematic_translation(to_glam(a));
                     }
@@ -720,13 +752,13 @@ impl Mechanism {
     /// Joint coordinates rho_i = e_i·(A_i - c_i) (m).
     pub fn rho(&self) -> [f64; 3] {
         let a = self.slider_points();
-        let rails = self.design.rails();
+        let rails = self.rails();
         std::array::from_fn(|i| rails[i].e.dot(&(a[i] - rails[i].c)))
     }
 
     /// Joint rates (m/s): slider velocities along e_i.
     pub fn rho_dot(&self) -> [f64; 3] {
-        let rails = self.design.rails();
+        let rails = self.rails();
         std::array::from_fn(|i| rails[i].e.dot(&from_glam(self.world.bodies[self.sliders[i]].linvel())))
     }
 
@@ -774,14 +806,14 @@ impl Mechanism {
     pub fn constraint_violation(&self) -> f64 {
         let a = self.slider_points();
         let b = self.platform_points();
-        let rails = self.design.rails();
-        let l = self.design.l();
+        let rails = self.rails();
+        let lengths = self.lengths();
         let mut worst: f64 = 0.0;
         for i in 0..3 {
             let lb = self.body_point(self.links[i], self.link_anchor_b[i]);
             let la = self.body_point(self.links[i], V2::zeros());
             let terms = [
-                ((b[i] - a[i]).norm() - l).abs(),
+                ((b[i] - a[i]).norm() - lengths[i]).abs(),
                 rails[i].n.dot(&(a[i] - rails[i].c)).abs(),
                 (lb - b[i]).norm(),
                 (la - a[i]).norm(),

@@ -529,7 +529,7 @@ fn settle_all(
                     w[j] = sign * loads[j];
                     m.set_wrench(w);
                 } else {
-                    let mut rho = q.rho;
+                    let mut rho = q.q;
                     rho[j] += sign * rho_steps[j];
                     m.set_targets(rho, [0.0; 3]);
                 }

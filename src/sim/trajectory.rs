@@ -390,10 +390,10 @@ impl Plan<'_> {
         } else {
             match Jacobians::new(&q, self.design.char_len()).k_matrix().map(|k| k * twist) {
                 Some(r) if r.iter().all(|v| v.is_finite()) => [r[0], r[1], r[2]],
-                _ => return Err(SimError::PathSingular { t, pose, m: q.m }),
+                _ => return Err(SimError::PathSingular { t, pose, m: q.diag_b }),
             }
         };
-        Ok((q.rho, rho_dot))
+        Ok((q.q, rho_dot))
     }
 }
 

@@ -22,5 +22,6 @@ pub fn run_scenario(text: &str, threads: usize) -> (tempfile::TempDir, PathBuf) 
 }
 
 /// The design most tests use: the paper's (R/r = 2, l/r = 2, R as
-/// circumradius).
+/// circumradius). Not every test crate that includes this module uses it.
+#[allow(dead_code)]
 pub const DESIGN: &str = "[design]\nr = 1.0\nl = 2.0\nR = 2.0\n";

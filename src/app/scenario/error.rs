@@ -1,7 +1,6 @@
 //! The error of a scenario (or design) file: the file, the line and column,
 //! the key path and the line quoted, and what was expected.
 
-use crate::kinematics::error::DesignError;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -76,14 +75,5 @@ impl ScenarioError {
             .nth(line - 1)
             .map(str::to_string)
             .filter(|t| !t.trim().is_empty());
-    }
-
-    /// A design that cannot exist, as the error of `design.<param>`.
-    pub fn from_design(path: &Path, e: DesignError) -> ScenarioError {
-        ScenarioError::new(
-            path,
-            Some(format!("design.{}", e.param)),
-            format!("{} (expected {})", e.value, e.expected),
-        )
     }
 }

@@ -1,5 +1,7 @@
-//! Scenario files: a `[design]` table and a list of `[[study]]` tables
-//! (TOML; the format is documented in `docs/scenarios.md`).
+//! Scenario files: a design (`[design]` or `[mechanism]`, or several named
+//! ones, `[designs.NAME]` and `[mechanisms.NAME]`) and a list of
+//! `[[study]]` tables (TOML; the format is documented in
+//! `docs/scenarios.md`).
 //!
 //! Every table rejects unknown keys. Errors name the file, the line and
 //! column, the key (through the line quoted) and what was expected; a
@@ -10,23 +12,32 @@
 mod design;
 mod error;
 
-pub use design::DesignSpec;
+pub use design::{DesignSpec, DesignTable, FamilyKey, LegSpec, MechanismSpec, SymmetricSpec};
 pub use error::ScenarioError;
 
 use crate::app::study::{KINDS, Study, TableError, kind_names};
 use crate::kinematics::design::Design;
-use serde::Deserialize;
+use design::{TableKind, read_table};
 use std::path::{Path, PathBuf};
+
+/// One design of a scenario.
+#[derive(Debug, Clone)]
+pub struct NamedDesign {
+    /// Its name (`[designs.NAME]`), None for the one bare table.
+    pub name: Option<String>,
+    /// The table as validated.
+    pub table: DesignTable,
+    /// The validated design.
+    pub design: Design,
+}
 
 /// A loaded and validated scenario.
 #[derive(Debug)]
 pub struct Scenario {
     /// Where it was read from.
     pub path: PathBuf,
-    /// The design table as written.
-    pub design_spec: DesignSpec,
-    /// The validated design.
-    pub design: Design,
+    /// The designs: one unnamed, or the named ones in file order.
+    pub designs: Vec<NamedDesign>,
     /// The studies, run in order.
     pub studies: Vec<Box<dyn Study>>,
 }
@@ -35,23 +46,125 @@ fn read(path: &Path) -> Result<String, ScenarioError> {
     std::fs::read_to_string(path).map_err(|e| ScenarioError::new(path, None, format!("cannot read the file: {e}")))
 }
 
-/// Reads only the `[design]` table of any TOML file (other tables are
-/// ignored, so a scenario file works).
+/// Reads only the design table of any TOML file (`[design]` or
+/// `[mechanism]`; other tables are ignored, so a scenario file works). A
+/// file with named designs is refused: it holds more than one.
 pub fn load_design(path: &Path) -> Result<Design, ScenarioError> {
-    #[derive(Deserialize)]
-    struct DesignOnly {
-        design: Option<DesignSpec>,
-    }
     let text = read(path)?;
-    let parsed: DesignOnly = toml::from_str(&text).map_err(|e| ScenarioError::from_toml(path, &text, &e))?;
-    let spec = parsed.design.ok_or_else(|| {
-        ScenarioError::new(
+    let root = toml::de::DeTable::parse(&text).map_err(|e| ScenarioError::from_toml(path, &text, &e))?;
+    let mut table = root.into_inner();
+    let designs = read_designs(path, &text, &mut table, 0)?;
+    if designs.len() > 1 || designs[0].name.is_some() {
+        let names: Vec<&str> = designs.iter().filter_map(|d| d.name.as_deref()).collect();
+        return Err(ScenarioError::new(
             path,
-            Some("design".into()),
-            "no [design] table (expected r, l and R or rail_offset)".into(),
-        )
-    })?;
-    spec.design().map_err(|e| ScenarioError::from_design(path, e))
+            Some("designs".into()),
+            format!(
+                "the file holds named designs ({}); expected a file with one [design] or [mechanism] table",
+                names.join(", ")
+            ),
+        ));
+    }
+    Ok(designs.into_iter().next().expect("one design").design)
+}
+
+/// The design tables of a file, taken out of its top-level `table`: one
+/// bare `[design]` or `[mechanism]`, or named ones in file order (errors
+/// at byte `origin` when there is none).
+fn read_designs(
+    path: &Path,
+    text: &str,
+    table: &mut toml::de::DeTable<'_>,
+    origin: usize,
+) -> Result<Vec<NamedDesign>, ScenarioError> {
+    use toml::de::DeValue;
+    let at = |span: std::ops::Range<usize>, key: &str, message: String| {
+        let mut out = ScenarioError::new(path, Some(key.into()), message);
+        out.locate(text, span.start);
+        out
+    };
+    let bare = [("design", TableKind::Design), ("mechanism", TableKind::Mechanism)];
+    let named = [("designs", TableKind::Design), ("mechanisms", TableKind::Mechanism)];
+    let mut out = Vec::new();
+    let mut bare_span = None;
+    for (key, kind) in bare {
+        if let Some(v) = table.remove(key) {
+            let span = v.span();
+            if !out.is_empty() {
+                return Err(at(
+                    span,
+                    key,
+                    "a second design table (expected one of [design] and [mechanism], or named [designs.NAME] / [mechanisms.NAME] tables)".into(),
+                ));
+            }
+            let (t, design) = read_table(path, text, key, kind, v)?;
+            out.push(NamedDesign {
+                name: None,
+                table: t,
+                design,
+            });
+            bare_span = Some(span);
+        }
+    }
+    let mut entries = Vec::new();
+    for (key, kind) in named {
+        if let Some(v) = table.remove(key) {
+            let span = v.span();
+            if let Some(b) = &bare_span {
+                return Err(at(
+                    span.start.max(b.start)..span.end,
+                    key,
+                    "named designs together with a bare [design] or [mechanism] table (expected one or the other: with named designs, every study says which it uses with design = \"NAME\")".into(),
+                ));
+            }
+            let DeValue::Table(t) = v.into_inner() else {
+                return Err(at(span, key, format!("expected [{key}.NAME] tables")));
+            };
+            for (name, value) in t {
+                let start = name.span().start;
+                entries.push((start, key, kind, name.into_inner().into_owned(), value));
+            }
+        }
+    }
+    entries.sort_by_key(|e| e.0);
+    for (start, key, kind, name, value) in entries {
+        let path_key = format!("{key}.{name}");
+        if !valid_name(&name) {
+            return Err(at(
+                start..start,
+                &path_key,
+                format!(
+                    "{name:?} is not a usable design name (expected 1 to 100 letters, digits, '_' or '-', starting with a letter or digit)"
+                ),
+            ));
+        }
+        if out
+            .iter()
+            .any(|d: &NamedDesign| d.name.as_deref() == Some(name.as_str()))
+        {
+            return Err(at(
+                start..start,
+                &path_key,
+                format!(
+                    "{name:?} names an earlier design too (expected unique names across [designs] and [mechanisms])"
+                ),
+            ));
+        }
+        let (t, design) = read_table(path, text, &path_key, kind, value)?;
+        out.push(NamedDesign {
+            name: Some(name),
+            table: t,
+            design,
+        });
+    }
+    if out.is_empty() {
+        return Err(at(
+            origin..origin,
+            "design",
+            "no [design] table (expected r, l and R or rail_offset; or a [mechanism] table; or named [designs.NAME] / [mechanisms.NAME] tables)".into(),
+        ));
+    }
+    Ok(out)
 }
 
 /// A study name is a file stem: letters, digits, `_`, `-`, starting with a
@@ -72,7 +185,7 @@ impl Scenario {
 
     /// Parses and validates scenario text (`path` is used in messages).
     pub fn parse(path: &Path, text: &str) -> Result<Scenario, ScenarioError> {
-        let (design_spec, design, studies) = parse_tables(path, text)?;
+        let (designs, studies) = parse_tables(path, text)?;
         let mut seen = std::collections::HashSet::new();
         for (i, s) in studies.iter().enumerate() {
             let key = |k: &str| Some(format!("study[{}].{k}", i + 1));
@@ -100,10 +213,14 @@ impl Scenario {
         check_outputs(path, &studies)?;
         Ok(Scenario {
             path: path.to_path_buf(),
-            design_spec,
-            design,
+            designs,
             studies,
         })
+    }
+
+    /// The first design (the only one unless the file names several).
+    pub fn design(&self) -> &Design {
+        &self.designs[0].design
     }
 
     /// The scenario file's stem (names the default output folder).
@@ -114,15 +231,14 @@ impl Scenario {
     }
 }
 
-/// The tables of a scenario file: the design as written and validated,
-/// and the studies.
-type Tables = (DesignSpec, Design, Vec<Box<dyn Study>>);
+/// The tables of a scenario file: the designs and the studies.
+type Tables = (Vec<NamedDesign>, Vec<Box<dyn Study>>);
 
 /// Parses the document by hand at the top level so that every table is
 /// deserialised straight from its spanned source: serde's internally tagged
 /// enums buffer their content and would lose the line of a bad value.
 fn parse_tables(path: &Path, text: &str) -> Result<Tables, ScenarioError> {
-    use toml::de::{DeTable, DeValue, ValueDeserializer};
+    use toml::de::{DeTable, DeValue};
     let err = |e: toml::de::Error| ScenarioError::from_toml(path, text, &e);
     let at = |span: std::ops::Range<usize>, key: Option<String>, message: String| {
         let mut out = ScenarioError::new(path, key, message);
@@ -133,15 +249,7 @@ fn parse_tables(path: &Path, text: &str) -> Result<Tables, ScenarioError> {
     let root = DeTable::parse(text).map_err(err)?;
     let root_span = root.span();
     let mut table = root.into_inner();
-    let design = table.remove("design").ok_or_else(|| {
-        at(
-            root_span.start..root_span.start,
-            Some("design".into()),
-            "no [design] table (expected r, l and R or rail_offset)".into(),
-        )
-    })?;
-    let design_spec = DesignSpec::deserialize(ValueDeserializer::from(design)).map_err(err)?;
-    let design = design_spec.design().map_err(|e| ScenarioError::from_design(path, e))?;
+    let designs = read_designs(path, text, &mut table, root_span.start)?;
     let mut studies = Vec::new();
     if let Some(list) = table.remove("study") {
         let span = list.span();
@@ -176,16 +284,18 @@ fn parse_tables(path: &Path, text: &str) -> Result<Tables, ScenarioError> {
                     format!("unknown study kind {:?} (expected one of {})", kind.as_ref(), kinds()),
                 ));
             };
-            let study = entry.parse(toml::Spanned::new(span, t), &design).map_err(|e| match e {
-                TableError::Toml(e) => err(e),
-                TableError::Key { error, span } => {
-                    let mut out = ScenarioError::new(path, key(error.key), error.message);
-                    if let Some(s) = span {
-                        out.locate(text, s.start);
+            let study = entry
+                .parse(toml::Spanned::new(span, t), &designs)
+                .map_err(|e| match e {
+                    TableError::Toml(e) => err(e),
+                    TableError::Key { error, span } => {
+                        let mut out = ScenarioError::new(path, key(error.key), error.message);
+                        if let Some(s) = span {
+                            out.locate(text, s.start);
+                        }
+                        out
                     }
-                    out
-                }
-            })?;
+                })?;
             studies.push(study);
         }
     }
@@ -193,10 +303,10 @@ fn parse_tables(path: &Path, text: &str) -> Result<Tables, ScenarioError> {
         return Err(at(
             v.span(),
             Some(k.get_ref().to_string()),
-            "unknown top-level key (expected a [design] table and [[study]] tables)".into(),
+            "unknown top-level key (expected a [design] or [mechanism] table, or named [designs.NAME] / [mechanisms.NAME] tables, and [[study]] tables)".into(),
         ));
     }
-    Ok((design_spec, design, studies))
+    Ok((designs, studies))
 }
 
 /// Files the run itself writes into the results folder.

@@ -1,38 +1,62 @@
 //! `kind = "direct_kinematics"`: every assembly mode of listed joint vectors.
 
 use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, files};
-use crate::app::format::{AssemblyDef, ser};
-use crate::app::keys::{COORDINATE_LIMIT, Fixed, KeyError, check_list, finite_all};
+use crate::app::format::AssemblyOut;
+use crate::app::keys::{ANGLE_LIMIT, COORDINATE_LIMIT, Fixed, KeyError, check_list, finite_all};
 use crate::app::output::{Csv, num, write_json};
-use crate::kinematics::design::Design;
-use crate::kinematics::dk::Assembly;
+use crate::kinematics::design::{Design, Family};
 use serde::{Deserialize, Serialize};
 
 /// `kind = "direct_kinematics"`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DirectKinematics {
-    /// Joint vectors `[rho_1, rho_2, rho_3]` (m).
-    pub rho: Vec<Fixed<3>>,
+    /// Joint vectors `[q_1, q_2, q_3]` (m, or rad for a 3-RRR).
+    #[serde(default)]
+    pub q: Option<Vec<Fixed<3>>>,
+    /// The same as `q` (its older name, for PRR and RPR joint lengths).
+    #[serde(default)]
+    pub rho: Option<Vec<Fixed<3>>>,
+}
+
+impl DirectKinematics {
+    /// The joint vectors and the key they were given as.
+    fn joints(&self) -> (&'static str, &[Fixed<3>]) {
+        match (&self.q, &self.rho) {
+            (Some(q), _) => ("q", q),
+            (None, Some(r)) => ("rho", r),
+            (None, None) => ("q", &[]),
+        }
+    }
 }
 
 impl Spec for DirectKinematics {
     const KIND: &'static str = "direct_kinematics";
     const SHARED: Shared = Shared::NONE;
 
-    fn validate(&self, _: &Common, _: &Design) -> Result<(), KeyError> {
-        check_list("rho", self.rho.len(), "[rho_1, rho_2, rho_3]")?;
-        if let Some(i) = self
-            .rho
-            .iter()
-            .position(|q| !(finite_all(&q.0) && q.iter().all(|v| v.abs() <= COORDINATE_LIMIT)))
-        {
+    fn validate(&self, _: &Common, design: &Design) -> Result<(), KeyError> {
+        if self.q.is_some() && self.rho.is_some() {
             return Err(KeyError::new(
                 "rho",
+                "given together with q (expected one of them: rho is q's other name)",
+            ));
+        }
+        let (key, joints) = self.joints();
+        check_list(key, joints.len(), "[q_1, q_2, q_3]")?;
+        let (limit, unit) = match design.family() {
+            Family::Rrr => (ANGLE_LIMIT, "rad"),
+            _ => (COORDINATE_LIMIT, "m"),
+        };
+        if let Some(i) = joints
+            .iter()
+            .position(|q| !(finite_all(&q.0) && q.iter().all(|v| v.abs() <= limit)))
+        {
+            return Err(KeyError::new(
+                key,
                 format!(
-                    "entry {} is {:?} (expected joint coordinates within ±{COORDINATE_LIMIT:e} m)",
+                    "entry {} is {:?} (expected joint coordinates within ±{limit:e} {unit})",
                     i + 1,
-                    self.rho[i].0
+                    joints[i].0
                 ),
             ));
         }
@@ -50,25 +74,31 @@ impl Spec for DirectKinematics {
 
 #[derive(Serialize)]
 struct Case {
-    rho: [f64; 3],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rho: Option<[f64; 3]>,
     error: Option<String>,
-    #[serde(serialize_with = "assemblies")]
-    solutions: Vec<Assembly>,
-}
-
-fn assemblies<S: serde::Serializer>(v: &[Assembly], s: S) -> Result<S::Ok, S::Error> {
-    s.collect_seq(v.iter().map(ser::<AssemblyDef, _>))
+    solutions: Vec<AssemblyOut>,
+    q: [f64; 3],
 }
 
 fn run(ctx: &Ctx, name: &str, spec: &DirectKinematics) -> Result<StudyOutput, StudyError> {
     let (design, dir) = (ctx.design, ctx.dir);
-    let mut csv = Csv::new(&[
-        "case", "rho1", "rho2", "rho3", "solution", "x", "y", "theta", "mode", "det_A", "kappa_A", "residual",
+    let family = design.family();
+    // rho for the families whose joints are lengths; q and b for all.
+    let rho_cols = family != Family::Rrr;
+    let mut header = vec!["case"];
+    if rho_cols {
+        header.extend(["rho1", "rho2", "rho3"]);
+    }
+    header.extend([
+        "solution", "x", "y", "theta", "mode", "det_A", "kappa_A", "residual", "q1", "q2", "q3", "b1", "b2", "b3",
     ]);
+    let mut csv = Csv::new(&header);
     let mut cases = Vec::new();
     let mut counts = Vec::new();
-    let mut table = String::from("| rho | solutions | poses (x, y, theta; mode) |\n|---|---|---|\n");
-    for (i, rho) in spec.rho.iter().enumerate() {
+    let q_name = if rho_cols { "rho" } else { "q (rad)" };
+    let mut table = format!("| {q_name} | solutions | poses (x, y, theta; mode) |\n|---|---|---|\n");
+    for (i, rho) in spec.joints().1.iter().enumerate() {
         let rho = &rho.0;
         let (solutions, error) = match design.direct(*rho) {
             Ok(s) => (s, None),
@@ -76,7 +106,9 @@ fn run(ctx: &Ctx, name: &str, spec: &DirectKinematics) -> Result<StudyOutput, St
         };
         for (j, s) in solutions.iter().enumerate() {
             let mut cells = vec![(i + 1).to_string()];
-            cells.extend(rho.iter().map(|&v| num(v)));
+            if rho_cols {
+                cells.extend(rho.iter().map(|&v| num(v)));
+            }
             cells.extend([(j + 1).to_string(), num(s.pose.x), num(s.pose.y), num(s.pose.theta)]);
             cells.extend([
                 s.mode.number().to_string(),
@@ -84,6 +116,7 @@ fn run(ctx: &Ctx, name: &str, spec: &DirectKinematics) -> Result<StudyOutput, St
                 num(s.kappa_a),
                 num(s.residual),
             ]);
+            cells.extend(rho.iter().chain(&s.diag_b).map(|&v| num(v)));
             csv.row(&cells);
         }
         let listed: Vec<String> = solutions
@@ -108,9 +141,10 @@ fn run(ctx: &Ctx, name: &str, spec: &DirectKinematics) -> Result<StudyOutput, St
         );
         counts.push(solutions.len());
         cases.push(Case {
-            rho: *rho,
+            rho: rho_cols.then_some(*rho),
             error,
-            solutions,
+            solutions: solutions.iter().map(|a| AssemblyOut::of(family, a)).collect(),
+            q: *rho,
         });
     }
     let (csv_name, json_name) = (format!("{name}.csv"), format!("{name}.json"));
@@ -120,7 +154,7 @@ fn run(ctx: &Ctx, name: &str, spec: &DirectKinematics) -> Result<StudyOutput, St
         agreement: Vec::new(),
         warnings: Vec::new(),
         files: vec![csv_name, json_name],
-        summary: format!("assembly modes per rho: {counts:?}"),
+        summary: format!("assembly modes per {}: {counts:?}", if rho_cols { "rho" } else { "q" }),
         report: format!("## {name} (direct kinematics)\n\nEvery assembly mode of each joint vector.\n\n{table}"),
     })
 }

@@ -2,7 +2,7 @@
 //! one orientation.
 
 use super::figures::{grid_of, map_files, single_map_output};
-use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput};
+use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, check_family_modes};
 use crate::analysis::maps::fixed_orientation_maps;
 use crate::app::format::{MatrixKey, Mode};
 use crate::app::keys::{MAX_RESOLUTION, MapRule, OrientationRule};
@@ -31,6 +31,14 @@ impl Spec for FixedOrientationMap {
         }),
         orientation: OrientationRule::Required,
     };
+
+    fn validate(
+        &self,
+        _: &Common,
+        design: &crate::kinematics::design::Design,
+    ) -> Result<(), crate::app::keys::KeyError> {
+        check_family_modes(design, "mode", [self.mode.0])
+    }
 
     fn outputs(&self, common: &Common) -> Vec<String> {
         map_files(&common.name)

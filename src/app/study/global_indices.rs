@@ -3,15 +3,15 @@
 
 use super::figures::search;
 use super::kappa_map::STAR_MAP;
-use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, files};
+use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, check_family_modes, files};
 use crate::analysis::grid::Matrix;
 use crate::analysis::maps::{Indices, global_indices};
 use crate::app::format::{IndicesDef, MatrixDef, MatrixKey, Mode, ModeDef};
-use crate::app::keys::{KeyError, MapRule, OrientationRule, check_map_cost, no_stroke};
+use crate::app::keys::{KeyError, MapRule, OrientationRule, check_map_cost};
 use crate::app::output::{Csv, num, write_json};
 use crate::kinematics::design::Design;
 use crate::kinematics::mode::WorkingMode;
-use crate::kinematics::workspace::exact_area;
+use crate::kinematics::workspace::{AREA_TOLERANCE, AreaEstimate, area_estimate, exact_area};
 use serde::{Deserialize, Serialize};
 
 /// `kind = "global_indices"`.
@@ -39,7 +39,7 @@ impl Spec for GlobalIndices {
     };
 
     fn validate(&self, common: &Common, design: &Design) -> Result<(), KeyError> {
-        no_stroke(Self::KIND, design)?;
+        check_family_modes(design, "mode", [self.mode.0])?;
         let maps = if self.convergence { 5.0 } else { 1.0 };
         check_map_cost(common.map().samples_of(maps))
     }
@@ -77,8 +77,14 @@ struct Out {
     matrix: Matrix,
     #[serde(with = "ModeDef")]
     mode: WorkingMode,
-    #[serde(rename = "S_exact")]
-    s_exact: f64,
+    #[serde(rename = "S_exact", skip_serializing_if = "Option::is_none")]
+    s_exact: Option<f64>,
+    /// Where the area is not a polygon: its estimate and the bound on its
+    /// error (m²).
+    #[serde(rename = "S", skip_serializing_if = "Option::is_none")]
+    s_estimate: Option<f64>,
+    #[serde(rename = "S_error", skip_serializing_if = "Option::is_none")]
+    s_error: Option<f64>,
     #[serde(with = "IndicesDef")]
     at: Indices,
     #[serde(serialize_with = "opt_indices")]
@@ -97,6 +103,17 @@ fn run(ctx: &Ctx, common: &Common, spec: &GlobalIndices) -> Result<StudyOutput, 
     let keys = common.map();
     let (matrix, mode) = (spec.matrix.0, spec.mode.0);
     let s_exact = exact_area(ctx.design);
+    let estimate: Option<AreaEstimate> = match s_exact {
+        Some(_) => None,
+        None => Some(area_estimate(ctx.design, mode, AREA_TOLERANCE)),
+    };
+    // The area in the CSV, the table and the summary: exact, or estimated.
+    let s_best = s_exact.or(estimate.map(|e| e.area)).unwrap_or(f64::NAN);
+    let s_label = if s_exact.is_some() {
+        "S exact (m²)"
+    } else {
+        "S (m², ± S_error)"
+    };
     let at = indices(ctx, name, matrix, mode, keys.resolution, keys.samples)?;
     let at_double = if spec.convergence {
         Some(indices(
@@ -114,6 +131,8 @@ fn run(ctx: &Ctx, common: &Common, spec: &GlobalIndices) -> Result<StudyOutput, 
         matrix,
         mode,
         s_exact,
+        s_estimate: estimate.map(|e| e.area),
+        s_error: estimate.map(|e| e.error),
         at,
         at_double,
         change_kappa_mean: at_double.map(|d| d.kappa_mean - at.kappa_mean),
@@ -122,11 +141,12 @@ fn run(ctx: &Ctx, common: &Common, spec: &GlobalIndices) -> Result<StudyOutput, 
     };
     let json = format!("{name}.json");
     write_json(&ctx.dir.join(&json), &out)?;
-    let mut csv = Csv::new(&["resolution", "S_exact", "S_grid", "kappa_mean", "kappa_mean_xyt"]);
+    let s_col = if s_exact.is_some() { "S_exact" } else { "S" };
+    let mut csv = Csv::new(&["resolution", s_col, "S_grid", "kappa_mean", "kappa_mean_xyt"]);
     for i in std::iter::once(at).chain(at_double) {
         csv.row(&[
             i.resolution.to_string(),
-            num(s_exact),
+            num(s_best),
             num(i.s_grid),
             num(i.kappa_mean),
             num(i.kappa_mean_xyt),
@@ -135,21 +155,27 @@ fn run(ctx: &Ctx, common: &Common, spec: &GlobalIndices) -> Result<StudyOutput, 
     let csv_name = format!("{name}.csv");
     csv.write(&ctx.dir.join(&csv_name))?;
     let mut table = format!(
-        "| resolution | S exact (m²) | S grid (m²) | mean kappa* | mean kappa over (x, y, theta) |\n|---|---|---|---|---|\n| {} | {:.6} | {:.6} | {:.6} | {:.6} |\n",
-        at.resolution, s_exact, at.s_grid, at.kappa_mean, at.kappa_mean_xyt
+        "| resolution | {s_label} | S grid (m²) | mean kappa* | mean kappa over (x, y, theta) |\n|---|---|---|---|---|\n| {} | {:.6} | {:.6} | {:.6} | {:.6} |\n",
+        at.resolution, s_best, at.s_grid, at.kappa_mean, at.kappa_mean_xyt
     );
     if let Some(d) = at_double {
         table += &format!(
             "| {} | {:.6} | {:.6} | {:.6} | {:.6} |\n",
-            d.resolution, s_exact, d.s_grid, d.kappa_mean, d.kappa_mean_xyt
+            d.resolution, s_best, d.s_grid, d.kappa_mean, d.kappa_mean_xyt
+        );
+    }
+    if let Some(e) = estimate {
+        table += &format!(
+            "\nS is not a polygon for this design: estimated by refining the cells its boundary crosses ({0}×{0} cells, {1} levels), S = {2:.6} ± {3:.2e} m².\n",
+            e.cells, e.levels, e.area, e.error
         );
     }
     let summary = match out.change_kappa_mean {
         Some(c) => format!(
-            "S = {s_exact:.6} m², mean kappa* = {:.6} (change at 2n: {c:.2e})",
+            "S = {s_best:.6} m², mean kappa* = {:.6} (change at 2n: {c:.2e})",
             at.kappa_mean
         ),
-        None => format!("S = {s_exact:.6} m², mean kappa* = {:.6}", at.kappa_mean),
+        None => format!("S = {s_best:.6} m², mean kappa* = {:.6}", at.kappa_mean),
     };
     let report = format!(
         "## {name} (global_indices)\n\nWorkspace area and mean conditioning of {} in {}.\n\n{table}",
@@ -157,8 +183,15 @@ fn run(ctx: &Ctx, common: &Common, spec: &GlobalIndices) -> Result<StudyOutput, 
         mode
     );
     let mut warnings = Vec::new();
-    if s_exact == 0.0 {
-        warnings.push("the workspace is empty: no point is reachable with these r, l and rail offset".to_string());
+    if s_best == 0.0 {
+        warnings.push(format!(
+            "the workspace is empty: no point is reachable with {}",
+            if s_exact.is_some() {
+                "these r, l and rail offset"
+            } else {
+                "this design"
+            }
+        ));
     }
     if at.kappa_mean.is_nan() {
         warnings.push(format!(

@@ -1,28 +1,28 @@
 //! `kind = "isotropy"`: the best-conditioned pose of each working mode.
 
-use super::poses::{all_modes, check_modes};
+use super::poses::{check_mode_list, modes_or_all};
 use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, files};
 use crate::app::format::{IsotropicPoseDef, Mode, ser};
 use crate::app::keys::KeyError;
 use crate::app::output::{Csv, flag, num, write_json};
-use crate::kinematics::design::Design;
+use crate::kinematics::design::{Design, Family};
 use serde::Deserialize;
 
 /// `kind = "isotropy"`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Isotropy {
-    /// Working modes to search (default all eight).
-    #[serde(default = "all_modes")]
-    pub modes: Vec<Mode>,
+    /// Working modes to search (default all the family has).
+    #[serde(default)]
+    pub modes: Option<Vec<Mode>>,
 }
 
 impl Spec for Isotropy {
     const KIND: &'static str = "isotropy";
     const SHARED: Shared = Shared::NONE;
 
-    fn validate(&self, _: &Common, _: &Design) -> Result<(), KeyError> {
-        check_modes(&self.modes)
+    fn validate(&self, _: &Common, design: &Design) -> Result<(), KeyError> {
+        check_mode_list(&self.modes, design)
     }
 
     fn outputs(&self, common: &Common) -> Vec<String> {
@@ -36,11 +36,8 @@ impl Spec for Isotropy {
 
 fn run(ctx: &Ctx, name: &str, spec: &Isotropy) -> Result<StudyOutput, StudyError> {
     let (design, dir) = (ctx.design, ctx.dir);
-    let found: Vec<_> = spec
-        .modes
-        .iter()
-        .filter_map(|&Mode(m)| design.best_conditioned(m))
-        .collect();
+    let modes = modes_or_all(&spec.modes, design);
+    let found: Vec<_> = modes.iter().filter_map(|&m| design.best_conditioned(m)).collect();
     let mut csv = Csv::new(&[
         "mode",
         "x",
@@ -58,8 +55,13 @@ fn run(ctx: &Ctx, name: &str, spec: &Isotropy) -> Result<StudyOutput, StudyError
         "paper_L3",
         "serial_margin",
     ]);
-    let mut table = String::from(
-        "| mode | x | y | theta | kappa(Kbar) | isotropic | gamma (deg) | sqrt(2)·r·sin(gamma) | min abs(m_i)/l |\n|---|---|---|---|---|---|---|---|---|\n",
+    let margin = match design.family() {
+        Family::Prr => "min abs(m_i)/l",
+        Family::Rpr => "serial margin (none: 1)",
+        Family::Rrr => "min abs(sin(C_i))",
+    };
+    let mut table = format!(
+        "| mode | x | y | theta | kappa(Kbar) | isotropic | gamma (deg) | sqrt(2)·r·sin(gamma) | {margin} |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for f in &found {
         let mut cells = vec![
@@ -94,11 +96,10 @@ fn run(ctx: &Ctx, name: &str, spec: &Isotropy) -> Result<StudyOutput, StudyError
     let records: Vec<_> = found.iter().map(ser::<IsotropicPoseDef, _>).collect();
     write_json(&dir.join(&json_name), &records)?;
     let iso = found.iter().filter(|f| f.isotropic).count();
-    let warnings: Vec<String> = spec
-        .modes
+    let warnings: Vec<String> = modes
         .iter()
-        .filter(|m| !found.iter().any(|f| f.mode == m.0))
-        .map(|m| format!("no reachable pose found in {}", m.0))
+        .filter(|&&m| !found.iter().any(|f| f.mode == m))
+        .map(|m| format!("no reachable pose found in {m}"))
         .collect();
     Ok(StudyOutput {
         agreement: Vec::new(),

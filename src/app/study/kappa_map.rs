@@ -2,9 +2,9 @@
 //! working mode (kappa* over the plane, with its maximising theta).
 
 use super::figures::{grid_of, map_files, single_map_output, star_map};
-use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput};
+use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, check_family_modes};
 use crate::app::format::{MatrixKey, Mode};
-use crate::app::keys::{KeyError, MAX_RESOLUTION, MapRule, OrientationRule, check_map_cost, no_stroke};
+use crate::app::keys::{KeyError, MAX_RESOLUTION, MapRule, OrientationRule, check_map_cost};
 use crate::kinematics::design::Design;
 use serde::Deserialize;
 
@@ -37,7 +37,7 @@ impl Spec for KappaMap {
     };
 
     fn validate(&self, common: &Common, design: &Design) -> Result<(), KeyError> {
-        no_stroke(Self::KIND, design)?;
+        check_family_modes(design, "mode", [self.mode.0])?;
         check_map_cost(common.map().samples_of(1.0))
     }
 

@@ -4,18 +4,18 @@
 use super::figures::{describe, empty_map, grid_of, md_images, star_map, write_map_csv, written};
 use super::kappa_map::STAR_MAP;
 use super::poses::check_modes;
-use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, design_tag, files};
+use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, check_family_modes, design_tag, files};
 use crate::analysis::grid::KappaMap;
 use crate::app::format::{MatrixKey, Mode};
-use crate::app::keys::{KeyError, OrientationRule, check_map_cost, no_stroke};
+use crate::app::keys::{KeyError, OrientationRule, check_map_cost};
 use crate::kinematics::design::Design;
 use crate::kinematics::mode::WorkingMode;
 use crate::plot;
 use serde::Deserialize;
 
-/// WM1 and WM2, as the paper's figures.
-pub(super) fn paper_modes() -> Vec<Mode> {
-    vec![Mode(WorkingMode::ALL[0]), Mode(WorkingMode::ALL[1])]
+/// WM1 and WM2, as the paper's figures (WM1 alone for a 3-RPR).
+pub(super) fn default_modes(design: &Design) -> Vec<WorkingMode> {
+    design.modes().iter().copied().take(2).collect()
 }
 
 /// `kind = "kappa_map_panels"`.
@@ -24,9 +24,19 @@ pub(super) fn paper_modes() -> Vec<Mode> {
 pub struct KappaMapPanels {
     /// `"A"`, `"B"` or `"K"`.
     pub matrix: MatrixKey,
-    /// Working modes, one panel each (default [1, 2], as the paper's Figs 6-8).
-    #[serde(default = "paper_modes")]
-    pub modes: Vec<Mode>,
+    /// Working modes, one panel each (default [1, 2], as the paper's Figs
+    /// 6-8; [1] for a 3-RPR).
+    #[serde(default)]
+    pub modes: Option<Vec<Mode>>,
+}
+
+impl KappaMapPanels {
+    fn modes(&self, design: &Design) -> Vec<WorkingMode> {
+        match &self.modes {
+            Some(m) => m.iter().map(|m| m.0).collect(),
+            None => default_modes(design),
+        }
+    }
 }
 
 impl Spec for KappaMapPanels {
@@ -38,20 +48,22 @@ impl Spec for KappaMapPanels {
     };
 
     fn validate(&self, common: &Common, design: &Design) -> Result<(), KeyError> {
-        if self.modes.len() > 8 {
-            return Err(KeyError::new("modes", "expected 1 to 8 working modes (one panel each)"));
+        if let Some(m) = &self.modes {
+            if m.len() > 8 {
+                return Err(KeyError::new("modes", "expected 1 to 8 working modes (one panel each)"));
+            }
+            check_modes(m)?;
+            check_family_modes(design, "modes", m.iter().map(|m| m.0))?;
         }
-        check_modes(&self.modes)?;
-        no_stroke(Self::KIND, design)?;
-        check_map_cost(common.map().samples_of(self.modes.len() as f64))
+        check_map_cost(common.map().samples_of(self.modes(design).len() as f64))
     }
 
     fn outputs(&self, common: &Common) -> Vec<String> {
         let name = &common.name;
         let mut out: Vec<String> = self
-            .modes
+            .modes(&common.design)
             .iter()
-            .map(|m| format!("{name}_wm{}.csv", m.0.number()))
+            .map(|m| format!("{name}_wm{}.csv", m.number()))
             .collect();
         out.extend(files(name, &["png", "svg"]));
         out
@@ -66,7 +78,7 @@ impl Spec for KappaMapPanels {
         let mut files = Vec::new();
         let mut summary = Vec::new();
         let mut warnings = Vec::new();
-        for &Mode(mode) in &self.modes {
+        for mode in self.modes(ctx.design) {
             let set = star_map(
                 ctx,
                 &format!("{name} WM{}", mode.number()),

@@ -4,10 +4,11 @@
 //! A kind is one module that owns its spec (a serde struct of its own keys),
 //! the spec's validation, its computation and its outputs, by implementing
 //! [`Spec`]; [`KINDS`] lists them, one line each. The keys every study
-//! shares (`name`, `kind`, and where the kind takes them `R_is`, the map
-//! keys `resolution`, `box`, `samples` and the orientation `theta` /
-//! `theta_deg`) are declared once ([`Shared`], [`Common`]) and taken out of
-//! the table before the kind's own keys are read.
+//! shares (`name`, `kind`, `design`, and where the kind takes them `R_is`,
+//! the map keys `resolution`, `box`, `samples` and the orientation `theta`
+//! / `theta_deg`) are declared once ([`Shared`], [`Common`]) and taken out
+//! of the table before the kind's own keys are read. Each kind says which
+//! designs it runs on ([`Spec::RUNS_ON`]).
 
 mod direct_kinematics;
 mod figures;
@@ -32,7 +33,9 @@ use crate::app::format::Reading;
 use crate::app::keys::{Fixed, KeyError, MapKeys, MapRule, OrientationRule, orientation};
 use crate::app::output::IoError;
 use crate::app::progress::Progress;
-use crate::kinematics::design::{Design, RReading};
+use crate::app::scenario::NamedDesign;
+use crate::kinematics::design::{Design, Family, RReading};
+use crate::kinematics::mode::WorkingMode;
 use crate::parallel::Parallelism;
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
@@ -83,6 +86,57 @@ impl Shared {
     };
 }
 
+/// The designs a kind runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunsOn {
+    /// Every family and geometry.
+    Any,
+    /// A 3-PRR of any geometry.
+    Prr,
+    /// The paper's symmetric 3-PRR (`[design]` with r, l and R).
+    Paper,
+    /// A symmetric design: the paper's, or a symmetric 3-RPR or 3-RRR
+    /// `[design]`.
+    Symmetric,
+}
+
+impl RunsOn {
+    /// Whether `d` is one of them.
+    pub fn accepts(self, d: &Design) -> bool {
+        match self {
+            RunsOn::Any => true,
+            RunsOn::Prr => d.family() == Family::Prr,
+            RunsOn::Paper => d.paper().is_some(),
+            RunsOn::Symmetric => !matches!(d.origin(), crate::kinematics::design::Origin::Mechanism),
+        }
+    }
+
+    /// What it runs on, for messages and the docs.
+    pub fn describe(self) -> &'static str {
+        match self {
+            RunsOn::Any => "any design",
+            RunsOn::Prr => "a 3-PRR (any geometry)",
+            RunsOn::Paper => "the paper's symmetric 3-PRR ([design] with r, l and R or rail_offset)",
+            RunsOn::Symmetric => "a symmetric [design] (the paper's 3-PRR, or family = \"RPR\" | \"RRR\")",
+        }
+    }
+}
+
+/// The paper's parameters of a design that a kind with
+/// [`RunsOn::Paper`] runs on (the parser has checked it is one).
+pub(crate) fn paper_of(d: &Design) -> &crate::kinematics::design::Paper {
+    d.paper()
+        .expect("a kind that runs on the paper's design is given only the paper's design")
+}
+
+/// What a design is, for messages: `the paper's 3-PRR`, `a 3-RRR`.
+pub(crate) fn what_design(d: &Design) -> String {
+    match d.paper() {
+        Some(_) => "the paper's symmetric 3-PRR".into(),
+        None => format!("a 3-{}", d.family().as_str()),
+    }
+}
+
 /// The shared keys of one study, as given.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Common {
@@ -90,6 +144,10 @@ pub struct Common {
     pub name: String,
     /// The kind, as written.
     pub kind: &'static str,
+    /// The design it runs on (re-read with its `R_is`).
+    pub design: Design,
+    /// The design's name, when the file names its designs.
+    pub design_name: Option<String>,
     /// The study's own reading of R, when given.
     pub r_is: Option<RReading>,
     /// The map keys, for kinds that take them.
@@ -112,6 +170,8 @@ pub trait Spec: DeserializeOwned + std::fmt::Debug + Send + Sync + 'static {
     const KIND: &'static str;
     /// The shared keys it takes.
     const SHARED: Shared;
+    /// The designs it runs on.
+    const RUNS_ON: RunsOn = RunsOn::Any;
     /// Checks what serde cannot (ranges, lengths, combinations, the cost),
     /// on the design the study runs on (re-read with its `R_is`).
     fn validate(&self, _common: &Common, _design: &Design) -> Result<(), KeyError> {
@@ -184,30 +244,101 @@ pub enum TableError {
 pub struct Kind {
     /// `kind = "..."`.
     pub name: &'static str,
+    /// The designs it runs on.
+    pub runs_on: RunsOn,
     parse: ParseFn,
 }
 
 /// Reads a study table as one kind.
-type ParseFn = fn(toml::Spanned<DeTable<'_>>, &Design) -> Result<Box<dyn Study>, TableError>;
+type ParseFn = fn(toml::Spanned<DeTable<'_>>, &[NamedDesign]) -> Result<Box<dyn Study>, TableError>;
 
 impl Kind {
-    /// Reads a study table (without its `kind` key) as this kind.
-    pub fn parse(&self, table: toml::Spanned<DeTable<'_>>, design: &Design) -> Result<Box<dyn Study>, TableError> {
-        (self.parse)(table, design)
+    /// Reads a study table (without its `kind` key) as this kind, on one of
+    /// the scenario's `designs`.
+    pub fn parse(
+        &self,
+        table: toml::Spanned<DeTable<'_>>,
+        designs: &[NamedDesign],
+    ) -> Result<Box<dyn Study>, TableError> {
+        (self.parse)(table, designs)
     }
 }
 
 const fn kind<S: Spec>() -> Kind {
     Kind {
         name: S::KIND,
+        runs_on: S::RUNS_ON,
         parse: parse::<S>,
     }
+}
+
+/// The design a study names (`design = "NAME"`), or the file's one bare
+/// design.
+fn pick<'a>(designs: &'a [NamedDesign], name: Option<&str>) -> Result<&'a NamedDesign, KeyError> {
+    let names = || {
+        designs
+            .iter()
+            .filter_map(|d| d.name.as_deref())
+            .map(|n| format!("{n:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let named = designs.iter().any(|d| d.name.is_some());
+    match (name, named) {
+        (None, false) => Ok(&designs[0]),
+        (Some(n), false) => Err(KeyError::new(
+            "design",
+            format!(
+                "{n:?} names no design: the file has one bare design table (expected no design key, or named [designs.NAME] / [mechanisms.NAME] tables)"
+            ),
+        )),
+        (None, true) => Err(KeyError::new(
+            "design",
+            format!(
+                "missing (the file names its designs: expected design = one of {})",
+                names()
+            ),
+        )),
+        (Some(n), true) => designs
+            .iter()
+            .find(|d| d.name.as_deref() == Some(n))
+            .ok_or_else(|| KeyError::new("design", format!("unknown design {n:?} (expected one of {})", names()))),
+    }
+}
+
+/// Checks that every mode of `modes` (given as `key`) exists in the
+/// design's family (a 3-RPR has only working mode 1).
+pub(crate) fn check_family_modes(
+    design: &Design,
+    key: &'static str,
+    modes: impl IntoIterator<Item = WorkingMode>,
+) -> Result<(), KeyError> {
+    let have = design.modes();
+    for m in modes {
+        if !have.contains(&m) {
+            return Err(KeyError::new(
+                key,
+                format!(
+                    "working mode {} does not exist on {} (expected {})",
+                    m.number(),
+                    what_design(design),
+                    if have.len() == 1 {
+                        "1: it has one working mode".to_string()
+                    } else {
+                        "1..8".to_string()
+                    }
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The shared keys as a table holds them.
 #[derive(Deserialize)]
 struct SharedKeys {
     name: String,
+    design: Option<String>,
     #[serde(rename = "R_is")]
     r_is: Option<Reading>,
     resolution: Option<usize>,
@@ -223,7 +354,7 @@ fn table_de<'a>(span: &std::ops::Range<usize>, t: DeTable<'a>) -> ValueDeseriali
     ValueDeserializer::from(toml::Spanned::new(span.clone(), DeValue::Table(t)))
 }
 
-fn parse<S: Spec>(table: toml::Spanned<DeTable<'_>>, design: &Design) -> Result<Box<dyn Study>, TableError> {
+fn parse<S: Spec>(table: toml::Spanned<DeTable<'_>>, designs: &[NamedDesign]) -> Result<Box<dyn Study>, TableError> {
     let span = table.span();
     let mut rest = table.into_inner();
     let rules = S::SHARED;
@@ -234,6 +365,7 @@ fn parse<S: Spec>(table: toml::Spanned<DeTable<'_>>, design: &Design) -> Result<
         }
     };
     take("name");
+    take("design");
     if rules.r_is {
         take("R_is");
     }
@@ -259,15 +391,41 @@ fn parse<S: Spec>(table: toml::Spanned<DeTable<'_>>, design: &Design) -> Result<
         error,
     };
     let theta = orientation(rules.orientation, keys.theta, keys.theta_deg).map_err(key_error)?;
+    let named = pick(designs, keys.design.as_deref()).map_err(key_error)?;
+    if !S::RUNS_ON.accepts(&named.design) {
+        return Err(key_error(KeyError::new(
+            "design",
+            format!(
+                "kind {:?} runs on {}; the design{} is {}",
+                S::KIND,
+                S::RUNS_ON.describe(),
+                named.name.as_ref().map_or_else(String::new, |n| format!(" {n:?}")),
+                what_design(&named.design)
+            ),
+        )));
+    }
     let r_is = keys.r_is.map(|r| r.0);
     // The study runs on the design re-read with its R_is.
-    let reread;
-    let design = match r_is.filter(|&r| r != design.reading()) {
-        Some(r) => {
-            reread = self::reread(design, r).map_err(|e| key_error(KeyError::new("R_is", e.to_string())))?;
-            &reread
+    let design = match (r_is, named.design.paper()) {
+        (Some(_), Some(p)) if matches!(p.given, crate::kinematics::design::Offset::D(_)) => {
+            return Err(key_error(KeyError::new(
+                "R_is",
+                "given, but the design gives rail_offset, not R: R_is reads R (expected no R_is, or R in the design)",
+            )));
         }
-        None => design,
+        (Some(r), Some(p)) if r != p.reading => {
+            self::reread(&named.design, r).map_err(|e| key_error(KeyError::new("R_is", e.to_string())))?
+        }
+        (Some(_), None) => {
+            return Err(key_error(KeyError::new(
+                "R_is",
+                format!(
+                    "given, but R_is reads the paper's R and the design is {} (expected no R_is)",
+                    what_design(&named.design)
+                ),
+            )));
+        }
+        _ => named.design.clone(),
     };
     let map = rules.map.map(|m| MapKeys {
         resolution: keys.resolution.unwrap_or(m.resolution),
@@ -275,17 +433,19 @@ fn parse<S: Spec>(table: toml::Spanned<DeTable<'_>>, design: &Design) -> Result<
         samples: keys.samples,
     });
     if let (Some(m), Some(rule)) = (&map, &rules.map) {
-        m.check(rule, design).map_err(key_error)?;
+        m.check(rule, &design).map_err(key_error)?;
     }
     let common = Common {
         name: keys.name,
         kind: S::KIND,
+        design,
+        design_name: named.name.clone(),
         r_is,
         map,
         theta,
     };
     let spec = S::deserialize(table_de(&span, rest)).map_err(TableError::Toml)?;
-    spec.validate(&common, design).map_err(key_error)?;
+    spec.validate(&common, &common.design).map_err(key_error)?;
     Ok(Box::new(Typed { common, spec }))
 }
 
@@ -362,14 +522,10 @@ impl Ctx<'_> {
     }
 }
 
-/// Runs one study (on the design re-read with the study's `R_is`, if it has
-/// one).
+/// Runs one study on its design (`ctx.design` is replaced by the study's
+/// own: the design it names, re-read with its `R_is`).
 pub fn run_study(ctx: &Ctx, study: &dyn Study) -> Result<StudyOutput, StudyError> {
-    if let Some(reading) = study.common().r_is.filter(|&r| r != ctx.design.reading()) {
-        let d = reread(ctx.design, reading)?;
-        return study.run(&ctx.with_design(&d));
-    }
-    study.run(ctx)
+    study.run(&ctx.with_design(&study.common().design))
 }
 
 /// The design with the same r, l, L, stroke and value of R, R read as
@@ -379,12 +535,29 @@ pub(crate) fn reread(d: &Design, reading: RReading) -> Result<Design, StudyError
         .map_err(|e| StudyError::Invalid(format!("R read as the {}: {e}", reading.as_str())))
 }
 
-/// A design's description for titles: R/r, l/r and the R reading.
+/// A design's description for titles: R/r, l/r and the R reading of the
+/// paper's design; the family and its ratios otherwise.
 pub(crate) fn design_tag(d: &Design) -> String {
-    format!(
-        "R/r = {:.3}, l/r = {:.3}, R as {}",
-        d.big_r() / d.r(),
-        d.l() / d.r(),
-        d.reading().as_str()
-    )
+    use crate::kinematics::design::{Origin, Shorthand};
+    match d.origin() {
+        Origin::Paper(p) => format!(
+            "R/r = {:.3}, l/r = {:.3}, R as {}",
+            p.big_r() / p.r,
+            p.l / p.r,
+            p.reading.as_str()
+        ),
+        Origin::Shorthand(Shorthand::Rpr { r, big_r, stroke, .. }) => format!(
+            "3-RPR, R/r = {:.3}, stroke/r = [{:.3}, {:.3}]",
+            big_r / r,
+            stroke[0] / r,
+            stroke[1] / r
+        ),
+        Origin::Shorthand(Shorthand::Rrr { r, big_r, lengths, .. }) => format!(
+            "3-RRR, R/r = {:.3}, l1/r = {:.3}, l2/r = {:.3}",
+            big_r / r,
+            lengths[0] / r,
+            lengths[1] / r
+        ),
+        Origin::Mechanism => format!("3-{} mechanism", d.family().as_str()),
+    }
 }

@@ -5,11 +5,11 @@
 
 use super::figures::grid_for;
 use super::paper;
-use super::sweep::{SweepRow, argmax, check_designs, sweep_rows};
-use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, files};
+use super::sweep::{SweepRow, argmax, check_designs, ratio_designs, sweep_rows};
+use super::{Common, Ctx, RunsOn, Shared, Spec, StudyError, StudyOutput, files, paper_of};
 use crate::analysis::grid::{Grid, KappaMap, Matrix};
 use crate::analysis::maps::{MapSet, PointResult, Search, kappa_star_at, kappa_star_maps};
-use crate::app::keys::{KeyError, MapRule, OrientationRule, Range, check_map_cost, no_stroke};
+use crate::app::keys::{KeyError, MapRule, OrientationRule, Range, check_map_cost};
 use crate::app::output::write_json;
 use crate::kinematics::design::{Design, RReading};
 use crate::kinematics::geometry::{Pose, V2};
@@ -40,15 +40,24 @@ impl Spec for PaperClaims {
         }),
         orientation: OrientationRule::None,
     };
+    const RUNS_ON: RunsOn = RunsOn::Paper;
 
     fn validate(&self, common: &Common, design: &Design) -> Result<(), KeyError> {
         self.r_over_r.check("R_over_r")?;
-        no_stroke(Self::KIND, design)?;
-        let lr = design.l() / design.r();
+        let p = paper_of(design);
+        if let Some([lo, hi]) = p.stroke {
+            return Err(KeyError::new(
+                "kind",
+                format!(
+                    "paper_claims with design.stroke = [{lo}, {hi}] m: the paper's claims are about infinite rails (expected no stroke)"
+                ),
+            ));
+        }
+        let lr = p.l / p.r;
         let points: Vec<(f64, f64)> = self.r_over_r.values().iter().map(|&r| (r, lr)).collect();
         for reading in [RReading::Circumradius, RReading::Inradius] {
             let d = design
-                .with_reading(reading)
+                .with_r_read_as(reading)
                 .map_err(|e| KeyError::new("R_over_r", e.to_string()))?;
             check_designs("R_over_r", &d, &points)?;
         }
@@ -187,7 +196,8 @@ impl Judge<'_> {
         let d = &self.d;
         let tag = &self.tag;
         let iso = d.best_conditioned(wm(1));
-        let needed = reading.big_r(d.r()) / d.r(); // R/r at which d = r (legs along the rails can be isotropic)
+        let r = paper_of(d).r;
+        let needed = reading.big_r(r) / r; // R/r at which d = r (legs along the rails can be isotropic)
         let (iso_k, iso_a, margin) = iso.as_ref().map_or((f64::NAN, f64::NAN, f64::NAN), |i| {
             (i.kappa_k, i.kappa_a, i.serial_margin)
         });
@@ -408,8 +418,7 @@ impl Curves<'_, '_> {
         let rows = sweep_rows(
             &j.ctx.with_design(&j.d),
             &label,
-            &j.d,
-            &pts,
+            &ratio_designs(&j.d, &pts)?,
             &[mode],
             &[m],
             2 * j.resolution,
@@ -584,13 +593,17 @@ const SING_ORIENTATIONS: usize = 72;
 
 fn claims_for(ctx: &Ctx, common: &Common, spec: &PaperClaims, reading: RReading) -> Result<Vec<Claim>, StudyError> {
     let base = ctx.design;
-    let rr_paper = base.big_r() / base.r();
-    let lr = base.l() / base.r();
-    let d = super::reread(base, reading)?;
+    let p = paper_of(base);
+    let rr_paper = p.big_r() / p.r;
+    let lr = p.l / p.r;
+    let d = base
+        .with_r_read_as(reading)
+        .map_err(|e| StudyError::Invalid(format!("R read as the {}: {e}", reading.as_str())))?;
+    let dp = *paper_of(&d);
     let resolution = common.map().resolution;
     let judge = Judge {
         ctx,
-        tag: json!({"R_over_r": rr_paper, "l_over_r": lr, "rail_offset_over_r": d.rail_offset() / d.r()}),
+        tag: json!({"R_over_r": rr_paper, "l_over_r": lr, "rail_offset_over_r": dp.d / dp.r}),
         rd: reading.as_str(),
         resolution,
         d,
@@ -610,8 +623,7 @@ fn claims_for(ctx: &Ctx, common: &Common, spec: &PaperClaims, reading: RReading)
     let rows = sweep_rows(
         &ctx.with_design(&judge.d),
         &format!("claims {} sweep", judge.rd),
-        &judge.d,
-        &points,
+        &ratio_designs(&judge.d, &points)?,
         &[wm(1), wm(2)],
         &Matrix::ALL,
         resolution,

@@ -1,11 +1,11 @@
 //! `kind = "poses"`: every listed pose in every listed working mode.
 
-use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, files};
+use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, check_family_modes, files};
 use crate::app::eval::{Evaluation, Load, evaluate};
 use crate::app::format::{Mode, ModeDef};
 use crate::app::keys::{Fixed, KeyError, Stiffness, WRENCH_LIMIT, check_list, check_pose, finite_all};
 use crate::app::output::{Csv, flag, num, write_json};
-use crate::kinematics::design::Design;
+use crate::kinematics::design::{Design, Family};
 use crate::kinematics::geometry::Pose;
 use crate::kinematics::mode::WorkingMode;
 use serde::{Deserialize, Serialize};
@@ -16,10 +16,11 @@ use serde::{Deserialize, Serialize};
 pub struct Poses {
     /// Poses `[x, y, theta]` (m, m, rad).
     pub poses: Vec<Fixed<3>>,
-    /// Working modes to evaluate every pose in (default all eight).
-    #[serde(default = "all_modes")]
-    pub modes: Vec<Mode>,
-    /// Actuator stiffness for the compliance (N/m).
+    /// Working modes to evaluate every pose in (default all the family
+    /// has: eight, or one for a 3-RPR).
+    #[serde(default)]
+    pub modes: Option<Vec<Mode>>,
+    /// Actuator stiffness for the compliance (N/m, or N·m/rad for a 3-RRR).
     #[serde(default)]
     pub k: Option<Stiffness>,
     /// Wrench `[F_x, F_y, M_z]` at P (N, N, N·m) for actuator forces and,
@@ -28,9 +29,22 @@ pub struct Poses {
     pub wrench: Option<Fixed<3>>,
 }
 
-/// Every working mode, in order.
-pub(super) fn all_modes() -> Vec<Mode> {
-    WorkingMode::ALL.map(Mode).to_vec()
+/// The modes listed, or every mode of the design's family, in order.
+pub(super) fn modes_or_all(modes: &Option<Vec<Mode>>, design: &Design) -> Vec<WorkingMode> {
+    match modes {
+        Some(m) => m.iter().map(|m| m.0).collect(),
+        None => design.modes().to_vec(),
+    }
+}
+
+/// Checks a list of modes, if given: 1 to 8 of them, each once, each one
+/// the design's family has.
+pub(super) fn check_mode_list(modes: &Option<Vec<Mode>>, design: &Design) -> Result<(), KeyError> {
+    if let Some(m) = modes {
+        check_modes(m)?;
+        check_family_modes(design, "modes", m.iter().map(|m| m.0))?;
+    }
+    Ok(())
 }
 
 /// Checks a list of poses: its length and every entry.
@@ -62,9 +76,9 @@ impl Spec for Poses {
     const KIND: &'static str = "poses";
     const SHARED: Shared = Shared::NONE;
 
-    fn validate(&self, _: &Common, _: &Design) -> Result<(), KeyError> {
+    fn validate(&self, _: &Common, design: &Design) -> Result<(), KeyError> {
         check_poses(&self.poses)?;
-        check_modes(&self.modes)?;
+        check_mode_list(&self.modes, design)?;
         if let Some(k) = self.k {
             k.check()?;
         }
@@ -112,18 +126,18 @@ fn run(ctx: &Ctx, name: &str, spec: &Poses) -> Result<StudyOutput, StudyError> {
         k: spec.k.map(|k| k.values()),
         wrench: spec.wrench.map(|w| w.0),
     });
-    let mut csv = Csv::new(&[
-        "x",
-        "y",
-        "theta",
-        "mode",
-        "reachable",
-        "rho1",
-        "rho2",
-        "rho3",
-        "m1",
-        "m2",
-        "m3",
+    // rho for the families whose joints are lengths, m for the 3-PRR, q
+    // and b (the diagonal of B) for every family.
+    let family = design.family();
+    let (rho_cols, m_cols) = (family != Family::Rrr, family == Family::Prr);
+    let mut header = vec!["x", "y", "theta", "mode", "reachable"];
+    if rho_cols {
+        header.extend(["rho1", "rho2", "rho3"]);
+    }
+    if m_cols {
+        header.extend(["m1", "m2", "m3"]);
+    }
+    header.extend([
         "det_A",
         "det_B",
         "kappa_A",
@@ -132,7 +146,15 @@ fn run(ctx: &Ctx, name: &str, spec: &Poses) -> Result<StudyOutput, StudyError> {
         "parallel_singular",
         "serial_singular",
         "why",
+        "q1",
+        "q2",
+        "q3",
+        "b1",
+        "b2",
+        "b3",
     ]);
+    let mut csv = Csv::new(&header);
+    let modes = modes_or_all(&spec.modes, design);
     let mut entries = Vec::new();
     let (mut reached, mut total) = (0, 0);
     let mut table = String::from(
@@ -140,7 +162,7 @@ fn run(ctx: &Ctx, name: &str, spec: &Poses) -> Result<StudyOutput, StudyError> {
     );
     for p in &spec.poses {
         let pose = Pose::new(p[0], p[1], p[2]);
-        for &Mode(mode) in &spec.modes {
+        for &mode in &modes {
             total += 1;
             match evaluate(design, pose, mode, load) {
                 Ok(ev) => {
@@ -152,9 +174,10 @@ fn run(ctx: &Ctx, name: &str, spec: &Poses) -> Result<StudyOutput, StudyError> {
                         mode.number().to_string(),
                         flag(true),
                     ];
-                    cells.extend(ev.rho.iter().chain(&ev.m).map(|&v| num(v)));
+                    cells.extend(ev.rho.iter().chain(&ev.m).flatten().map(|&v| num(v)));
                     cells.extend([ev.det_a, ev.det_b, ev.kappa_a, ev.kappa_b, ev.kappa_k].map(num));
                     cells.extend([flag(ev.parallel_singular), flag(ev.serial_singular), String::new()]);
+                    cells.extend(ev.q.iter().chain(&ev.b_diag).map(|&v| num(v)));
                     csv.row(&cells);
                     table += &format!(
                         "| {} | {} | {} | {} | {:.6} | {:.6} | {:.6} |\n",
@@ -176,8 +199,10 @@ fn run(ctx: &Ctx, name: &str, spec: &Poses) -> Result<StudyOutput, StudyError> {
                         mode.number().to_string(),
                         flag(false),
                     ];
-                    cells.extend(std::iter::repeat_n("NaN".to_string(), 11));
+                    let joints = 3 * (rho_cols as usize + m_cols as usize);
+                    cells.extend(std::iter::repeat_n("NaN".to_string(), joints + 5));
                     cells.extend([flag(false), flag(false), why.to_string()]);
+                    cells.extend(std::iter::repeat_n("NaN".to_string(), 6));
                     csv.row(&cells);
                     table += &format!(
                         "| {} | {} | {} | {} | unreachable | | |\n",

@@ -5,11 +5,11 @@
 
 use super::figures::{grid_of, md_images, star_map, written};
 use super::probing::{opt, probes, sim_kappas, status_cell};
-use super::{Agreement, Common, Ctx, Shared, Spec, StudyError, StudyOutput, design_tag, files};
+use super::{Agreement, Common, Ctx, RunsOn, Shared, Spec, StudyError, StudyOutput, design_tag, files};
 use crate::analysis::grid::{Grid, KappaMap, Matrix};
 use crate::analysis::maps::fixed_orientation_maps;
 use crate::app::format::{Mode, ProbeSettingsDef};
-use crate::app::keys::{KeyError, MapRule, OrientationRule, ProbeKeys, Stiffness, no_stroke};
+use crate::app::keys::{KeyError, MapRule, OrientationRule, ProbeKeys, Stiffness};
 use crate::app::output::{Csv, flag, num, write_json_sorted};
 use crate::kinematics::design::Design;
 use crate::kinematics::geometry::Pose;
@@ -45,11 +45,9 @@ impl Spec for SimMap {
         orientation: OrientationRule::Optional,
     };
 
-    fn validate(&self, common: &Common, design: &Design) -> Result<(), KeyError> {
-        if common.theta.is_none() {
-            // The analytic map is then a kappa* map.
-            no_stroke(Self::KIND, design)?;
-        }
+    const RUNS_ON: RunsOn = RunsOn::Prr;
+
+    fn validate(&self, common: &Common, _: &Design) -> Result<(), KeyError> {
         let n = common.map().resolution as f64;
         self.sim.check(self.k, n * n)
     }

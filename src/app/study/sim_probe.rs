@@ -3,7 +3,7 @@
 
 use super::poses::check_poses;
 use super::probing::{opt, probes, status_cell};
-use super::{Agreement, Common, Ctx, Shared, Spec, StudyError, StudyOutput, files};
+use super::{Agreement, Common, Ctx, RunsOn, Shared, Spec, StudyError, StudyOutput, files};
 use crate::app::format::{Mode, ModeDef, ProbeResultDef, Ser, ser};
 use crate::app::keys::{Fixed, KeyError, OrientationRule, ProbeKeys, Stiffness};
 use crate::app::output::{Csv, flag, num, write_json};
@@ -35,6 +35,7 @@ impl Spec for SimProbe {
         map: None,
         orientation: OrientationRule::None,
     };
+    const RUNS_ON: RunsOn = RunsOn::Prr;
 
     fn validate(&self, _: &Common, _: &Design) -> Result<(), KeyError> {
         check_poses(&self.poses)?;

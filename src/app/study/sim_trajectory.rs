@@ -2,7 +2,7 @@
 //! Cartesian path, next to what the analysis says of that path.
 
 use super::figures::{md_images, written};
-use super::{Agreement, Common, Ctx, Shared, Spec, StudyError, StudyOutput, design_tag, files};
+use super::{Agreement, Common, Ctx, RunsOn, Shared, Spec, StudyError, StudyOutput, design_tag, files};
 use crate::app::format::{Mode, PathDef, TrajectorySettingsDef, TrajectoryStatusDef};
 use crate::app::keys::{ANGLE_LIMIT, COORDINATE_LIMIT, Fixed, KeyError, Stiffness, check_list, check_pose, sim_key};
 use crate::app::output::{Csv, num, write_json_sorted};
@@ -161,6 +161,7 @@ impl SimTrajectory {
 impl Spec for SimTrajectory {
     const KIND: &'static str = "sim_trajectory";
     const SHARED: Shared = Shared::NONE;
+    const RUNS_ON: RunsOn = RunsOn::Prr;
 
     fn validate(&self, _: &Common, design: &Design) -> Result<(), KeyError> {
         if let Some(k) = self.k {
@@ -359,7 +360,7 @@ fn final_state(design: &Design, mode: WorkingMode, traj: &Trajectory) -> Option<
         commanded_det_a: cmd_j.map(|j| j.det_a()),
         legs_at_serial_singularity: sim_sol.as_ref().map(|(_, s)| {
             (0..3)
-                .filter(|&i| s.m[i].abs() < 1e-6 * design.l())
+                .filter(|&i| s.diag_b[i].abs() < 1e-6 * design.b_scale(i))
                 .map(|i| i + 1)
                 .collect()
         }),
@@ -393,7 +394,7 @@ fn assess(design: &Design, mode: WorkingMode, traj: &Trajectory) -> Assessment {
                 }
                 last_det = Some(det);
             }
-            min_m = min_m.min(j.m.iter().fold(f64::INFINITY, |a, m| a.min(m.abs())));
+            min_m = min_m.min(j.diag_b.iter().fold(f64::INFINITY, |a, m| a.min(m.abs())));
         }
     }
     let peak_force = traj

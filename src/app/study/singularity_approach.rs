@@ -4,7 +4,7 @@
 
 use super::figures::{md_images, written};
 use super::probing::{opt, probes, status_cell};
-use super::{Agreement, Common, Ctx, Shared, Spec, StudyError, StudyOutput, design_tag, files};
+use super::{Agreement, Common, Ctx, RunsOn, Shared, Spec, StudyError, StudyOutput, design_tag, files};
 use crate::analysis::approach::{Approach, Target, approach, check_walk};
 use crate::app::format::{Mode, ProbeSettingsDef, ProbeStatusDef, Ser, TargetDef, ser};
 use crate::app::keys::{Fixed, KeyError, OrientationRule, ProbeKeys, Stiffness, check_pose, finite_all};
@@ -64,6 +64,7 @@ impl Spec for SingularityApproach {
         map: None,
         orientation: OrientationRule::None,
     };
+    const RUNS_ON: RunsOn = RunsOn::Prr;
 
     fn validate(&self, _: &Common, _: &Design) -> Result<(), KeyError> {
         if let Some(p) = &self.start {
@@ -339,9 +340,9 @@ fn point_rows<'a>(
             num(p.kappa_k),
             opt(ks),
             num(p.det_a),
-            num(p.m[0]),
-            num(p.m[1]),
-            num(p.m[2]),
+            num(p.diag_b[0]),
+            num(p.diag_b[1]),
+            num(p.diag_b[2]),
             opt(q.c[0]),
             opt(q.c[1]),
             opt(r.compliance_rel_err),
@@ -362,7 +363,7 @@ fn point_rows<'a>(
             kappa_k: p.kappa_k,
             kappa_k_sim: ks,
             det_a: p.det_a,
-            m: p.m,
+            m: p.diag_b,
             compliance_norm: q.c[0],
             compliance_norm_sim: q.c[1],
             compliance_rel_err: r.compliance_rel_err,

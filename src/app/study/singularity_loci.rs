@@ -1,8 +1,9 @@
 //! `kind = "singularity_loci"`: the parallel (det A = 0) and serial
-//! (m_i = 0) singularity curves at one orientation (the paper's Figs 2-3).
+//! (b_i = 0: m_i = 0 for a 3-PRR) singularity curves at one orientation
+//! (the paper's Figs 2-3).
 
 use super::figures::{grid_of, md_images, written};
-use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, design_tag, files};
+use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, check_family_modes, design_tag, files};
 use crate::analysis::loci::loci_curves;
 use crate::app::format::Mode;
 use crate::app::keys::{MAX_RESOLUTION, MapRule, OrientationRule};
@@ -38,6 +39,14 @@ impl Spec for SingularityLoci {
         orientation: OrientationRule::Required,
     };
 
+    fn validate(
+        &self,
+        _: &Common,
+        design: &crate::kinematics::design::Design,
+    ) -> Result<(), crate::app::keys::KeyError> {
+        check_family_modes(design, "mode", [self.mode.0])
+    }
+
     fn outputs(&self, common: &Common) -> Vec<String> {
         files(&common.name, &["csv", "png", "svg"])
     }
@@ -47,7 +56,17 @@ impl Spec for SingularityLoci {
         let mode = self.mode.0;
         let grid = grid_of(ctx.design, &common.map());
         let theta = common.theta.unwrap_or(0.0);
-        let families = loci_curves(ctx.design, mode, grid, theta);
+        let loci = loci_curves(ctx.design, mode, grid, theta);
+        let mut warnings = Vec::new();
+        let mut families = loci.curves;
+        if loci.singular_everywhere {
+            families[0].lines.clear();
+            warnings.push(format!(
+                "det A vanishes at every reachable cell at theta = {:.3}°: the slice is singular everywhere \
+                 (base and platform homothetic at this orientation), so no det A = 0 curve is drawn",
+                theta.to_degrees()
+            ));
+        }
         let mut csv = Csv::new(&["curve", "segment", "x", "y"]);
         for f in &families {
             for (k, line) in f.lines.iter().enumerate() {
@@ -74,12 +93,22 @@ impl Spec for SingularityLoci {
             .map(|f| format!("{}: {} curve(s)", f.name, f.lines.len()))
             .collect();
         let report = format!(
-            "## {name} (singularity_loci)\n\nParallel (det A = 0) and serial (m_i = 0) singularity curves at a fixed orientation (the paper's Figs 2-3 describe them).\n\n{}",
+            "## {name} (singularity_loci)\n\nParallel (det A = 0) and serial ({}) singularity curves at a fixed orientation{}.\n\n{}",
+            match ctx.design.family() {
+                crate::kinematics::design::Family::Prr => "m_i = 0",
+                crate::kinematics::design::Family::Rrr => "b_i = 0: proximal and distal links aligned",
+                crate::kinematics::design::Family::Rpr => "none inside the stroke for a 3-RPR",
+            },
+            if ctx.design.paper().is_some() {
+                " (the paper's Figs 2-3 describe them)"
+            } else {
+                ""
+            },
             md_images(&files, &title)
         );
         Ok(StudyOutput {
             agreement: Vec::new(),
-            warnings: Vec::new(),
+            warnings,
             summary: counts.join("; "),
             files,
             report,

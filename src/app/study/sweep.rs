@@ -1,20 +1,27 @@
 //! `sweep`: the workspace area S and the mean conditioning over a range of
-//! designs (R/r, l/r), r and the R reading taken from the scenario's design,
-//! as the paper's Figs 9-12.
+//! designs, as the paper's Figs 9-12. Two forms:
+//!
+//! - `R_over_r` (and `l_over_r`): the paper's ratios, r and the R reading
+//!   taken from the scenario's design (the paper's symmetric 3-PRR);
+//! - `vary = { KEY = [start, stop, step], ... }`: one or two keys of a
+//!   symmetric `[design]` of any family, written as the table writes them
+//!   (`R`, `r`, `"lengths[0]"`, `offset_deg`, ...), the first on the x axis,
+//!   the second one figure each (`docs/scenarios.md`, "sweep").
 
 use super::figures::{grid_for, md_images, search, written};
 use super::kappa_map::STAR_MAP;
-use super::kappa_map_panels::paper_modes;
+use super::kappa_map_panels::default_modes;
 use super::paper;
-use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, files};
+use super::{Common, Ctx, RunsOn, Shared, Spec, StudyError, StudyOutput, check_family_modes, files};
 use crate::analysis::grid::Matrix;
 use crate::analysis::maps::kappa_star_maps_for;
 use crate::app::format::{MatrixKey, Mode};
-use crate::app::keys::{KeyError, MapRule, OrientationRule, Range, check_map_cost, no_stroke};
+use crate::app::keys::{KeyError, MapRule, OrientationRule, Range, check_map_cost};
 use crate::app::output::{Csv, num};
-use crate::kinematics::design::{Design, DesignParams, Offset};
+use crate::kinematics::design::{Design, DesignParams, Offset, Origin, Shorthand};
+use crate::kinematics::error::DesignError;
 use crate::kinematics::mode::WorkingMode;
-use crate::kinematics::workspace::exact_area;
+use crate::kinematics::workspace::{AREA_TOLERANCE, area_estimate, exact_area};
 use crate::plot::{self, Marker, Series};
 use serde::Deserialize;
 
@@ -22,19 +29,48 @@ fn all_matrices() -> Vec<MatrixKey> {
     Matrix::ALL.map(MatrixKey).to_vec()
 }
 
+/// The `vary` table: design keys and their ranges, in file order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vary(pub Vec<(String, Range)>);
+
+impl<'de> Deserialize<'de> for Vary {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Vary, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Vary;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a table { KEY = [start, stop, step], ... } of one or two design keys")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Vary, A::Error> {
+                let mut out: Vec<(toml::Spanned<String>, Range)> = Vec::new();
+                while let Some((k, v)) = map.next_entry::<toml::Spanned<String>, Range>()? {
+                    out.push((k, v));
+                }
+                // The table is read sorted by key: put it back in file order.
+                out.sort_by_key(|(k, _)| k.span().start);
+                Ok(Vary(out.into_iter().map(|(k, v)| (k.into_inner(), v)).collect()))
+            }
+        }
+        d.deserialize_map(V)
+    }
+}
+
 /// `kind = "sweep"`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sweep {
-    /// R/r values (R read as in the design).
-    #[serde(rename = "R_over_r")]
-    pub r_over_r: Range,
+    /// R/r values (R read as in the design; the paper's design).
+    #[serde(rename = "R_over_r", default)]
+    pub r_over_r: Option<Range>,
     /// l/r values (default: the design's).
     #[serde(default)]
     pub l_over_r: Option<Range>,
-    /// Working modes (default [1, 2]).
-    #[serde(default = "paper_modes")]
-    pub modes: Vec<Mode>,
+    /// One or two design keys and their values, instead of the ratios.
+    #[serde(default)]
+    pub vary: Option<Vary>,
+    /// Working modes (default [1, 2]; [1] for a 3-RPR).
+    #[serde(default)]
+    pub modes: Option<Vec<Mode>>,
     /// Matrices (default all three).
     #[serde(default = "all_matrices")]
     pub matrices: Vec<MatrixKey>,
@@ -46,30 +82,262 @@ pub(super) const SWEEP_MAP: MapRule = MapRule {
     ..STAR_MAP
 };
 
-impl Sweep {
-    /// The l/r values: the sweep's, or the design's.
-    fn l_over_r_values(&self, design: &Design) -> Vec<f64> {
-        self.l_over_r
-            .map_or_else(|| vec![design.l() / design.r()], |r| r.values())
-    }
+/// One axis of a sweep: a key and its values.
+#[derive(Debug, Clone)]
+struct Axis {
+    /// The key as a CSV column and in titles: `R_over_r`, `lengths[0]`.
+    key: String,
+    /// As a figure's axis label: `R/r`, `lengths[0] (m)`.
+    label: String,
+    values: Vec<f64>,
+}
 
-    /// Every (R/r, l/r) of the sweep, l/r outermost.
-    fn points(&self, design: &Design) -> Vec<(f64, f64)> {
-        let rrs = self.r_over_r.values();
-        self.l_over_r_values(design)
-            .iter()
-            .flat_map(|&l| rrs.iter().map(move |&r| (r, l)))
-            .collect()
+/// The design keys a `vary` may name, per kind of symmetric design.
+fn vary_keys(d: &Design) -> Vec<&'static str> {
+    match d.origin() {
+        Origin::Paper(p) => {
+            let by = if matches!(p.given, Offset::D(_)) {
+                "rail_offset"
+            } else {
+                "R"
+            };
+            let mut k = vec!["r", "l", by, "L"];
+            if p.stroke.is_some() {
+                k.extend(["stroke[0]", "stroke[1]"]);
+            }
+            k
+        }
+        Origin::Shorthand(Shorthand::Rpr { .. }) => vec!["r", "R", "stroke[0]", "stroke[1]", "offset_deg", "L"],
+        Origin::Shorthand(Shorthand::Rrr { .. }) => vec!["r", "R", "lengths[0]", "lengths[1]", "offset_deg", "L"],
+        Origin::Mechanism => Vec::new(),
     }
 }
 
-/// The part of a figure's file name that tells the l/r apart (only when
-/// the sweep has several).
-fn figure_tag(lrs: &[f64], lr: f64) -> String {
-    if lrs.len() > 1 {
-        format!("_l{lr}")
-    } else {
-        String::new()
+/// The unit of a design key, for axis labels.
+fn unit_of(key: &str) -> &'static str {
+    if key == "offset_deg" { "deg" } else { "m" }
+}
+
+/// The design `base` with `assign`ed keys (as `[design]` writes them).
+/// L keeps the value the file gave it, or stays the default sqrt(2)·r of
+/// each design.
+pub(super) fn with_keys(base: &Design, assign: &[(&str, f64)]) -> Result<Design, DesignError> {
+    match *base.origin() {
+        Origin::Paper(p) => {
+            let mut dp = DesignParams {
+                r: p.r,
+                l: p.l,
+                offset: p.given,
+                char_len: p.char_len,
+                stroke: p.stroke,
+            };
+            for &(k, v) in assign {
+                match k {
+                    "r" => dp.r = v,
+                    "l" => dp.l = v,
+                    "R" => dp.offset = Offset::R(v, p.reading),
+                    "rail_offset" => dp.offset = Offset::D(v),
+                    "L" => dp.char_len = Some(v),
+                    "stroke[0]" => dp.stroke = dp.stroke.map(|[_, b]| [v, b]),
+                    "stroke[1]" => dp.stroke = dp.stroke.map(|[a, _]| [a, v]),
+                    _ => unreachable!("vary keys are checked"),
+                }
+            }
+            Design::build(&dp)
+        }
+        Origin::Shorthand(mut s) => {
+            let (r, big_r, offset, char_len) = match &mut s {
+                Shorthand::Rpr {
+                    r,
+                    big_r,
+                    offset,
+                    char_len,
+                    ..
+                }
+                | Shorthand::Rrr {
+                    r,
+                    big_r,
+                    offset,
+                    char_len,
+                    ..
+                } => (r, big_r, offset, char_len),
+            };
+            for &(k, v) in assign {
+                match k {
+                    "r" => *r = v,
+                    "R" => *big_r = v,
+                    "offset_deg" => *offset = v.to_radians(),
+                    "L" => *char_len = Some(v),
+                    _ => {}
+                }
+            }
+            match &mut s {
+                Shorthand::Rpr { stroke, .. } => set_pair(stroke, "stroke", assign),
+                Shorthand::Rrr { lengths, .. } => set_pair(lengths, "lengths", assign),
+            }
+            Design::symmetric(&s)
+        }
+        Origin::Mechanism => unreachable!("a sweep runs on a symmetric design"),
+    }
+}
+
+/// Sets `key[0]` and `key[1]` of `pair` from `assign`.
+fn set_pair(pair: &mut [f64; 2], key: &str, assign: &[(&str, f64)]) {
+    for &(k, v) in assign {
+        if k == format!("{key}[0]") {
+            pair[0] = v;
+        } else if k == format!("{key}[1]") {
+            pair[1] = v;
+        }
+    }
+}
+
+impl Sweep {
+    /// The x axis and the second axis (one figure per value; the design's
+    /// l/r when the ratio form has no l_over_r).
+    fn axes(&self, design: &Design) -> (Axis, Option<Axis>) {
+        match &self.vary {
+            Some(v) => {
+                let axis = |(k, r): &(String, Range)| Axis {
+                    key: k.clone(),
+                    label: format!("{k} ({})", unit_of(k)),
+                    values: r.values(),
+                };
+                (axis(&v.0[0]), v.0.get(1).map(axis))
+            }
+            None => {
+                let p = design.paper().expect("the ratio form runs on the paper's design");
+                let rrs = self.r_over_r.map_or_else(Vec::new, |r| r.values());
+                let lrs = self.l_over_r.map_or_else(|| vec![p.l / p.r], |r| r.values());
+                (
+                    Axis {
+                        key: "R_over_r".into(),
+                        label: "R/r".into(),
+                        values: rrs,
+                    },
+                    Some(Axis {
+                        key: "l_over_r".into(),
+                        label: "l/r".into(),
+                        values: lrs,
+                    }),
+                )
+            }
+        }
+    }
+
+    /// Every (x, z) of the sweep, z outermost (z is NaN without a second
+    /// axis).
+    fn points(&self, design: &Design) -> Vec<(f64, f64)> {
+        let (x, z) = self.axes(design);
+        let zs = z.map_or_else(|| vec![f64::NAN], |z| z.values);
+        zs.iter().flat_map(|&z| x.values.iter().map(move |&x| (x, z))).collect()
+    }
+
+    /// The design at one point.
+    fn design_at(&self, base: &Design, (x, z): (f64, f64)) -> Result<Design, StudyError> {
+        match &self.vary {
+            None => derived(base, x, z),
+            Some(v) => {
+                let mut assign = vec![(v.0[0].0.as_str(), x)];
+                if let Some((k, _)) = v.0.get(1) {
+                    assign.push((k.as_str(), z));
+                }
+                with_keys(base, &assign).map_err(|e| {
+                    let at: Vec<String> = assign.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+                    StudyError::Invalid(format!("sweep point {}: {e}", at.join(", ")))
+                })
+            }
+        }
+    }
+
+    fn modes(&self, design: &Design) -> Vec<WorkingMode> {
+        match &self.modes {
+            Some(m) => m.iter().map(|m| m.0).collect(),
+            None => default_modes(design),
+        }
+    }
+
+    /// Checks the form: the ratios (paper's design) or `vary` (one or two
+    /// keys of a symmetric design).
+    fn check_form(&self, design: &Design) -> Result<(), KeyError> {
+        match (&self.vary, self.r_over_r) {
+            (Some(_), Some(_)) => Err(KeyError::new(
+                "vary",
+                "given together with R_over_r (expected one form: the paper's ratios, or vary)",
+            )),
+            (None, None) => Err(KeyError::new(
+                "R_over_r",
+                "missing (expected R_over_r = [start, stop, step] and optionally l_over_r, or vary = { KEY = [start, stop, step] })",
+            )),
+            (None, Some(rr)) => {
+                if design.paper().is_none() {
+                    return Err(KeyError::new(
+                        "R_over_r",
+                        format!(
+                            "R_over_r sweeps the paper's 3-PRR; the design is {} (expected vary = {{ KEY = [start, stop, step] }} over its keys: {})",
+                            super::what_design(design),
+                            vary_keys(design).join(", ")
+                        ),
+                    ));
+                }
+                rr.check("R_over_r")?;
+                if let Some(l) = &self.l_over_r {
+                    l.check("l_over_r")?;
+                }
+                Ok(())
+            }
+            (Some(v), None) => {
+                if self.l_over_r.is_some() {
+                    return Err(KeyError::new(
+                        "l_over_r",
+                        "given together with vary (expected the ratios or vary, not both)",
+                    ));
+                }
+                let allowed = vary_keys(design);
+                if v.0.is_empty() || v.0.len() > 2 {
+                    return Err(KeyError::new(
+                        "vary",
+                        format!("{} keys (expected one or two of {})", v.0.len(), allowed.join(", ")),
+                    ));
+                }
+                for (k, r) in &v.0 {
+                    if !allowed.contains(&k.as_str()) {
+                        return Err(KeyError::new(
+                            "vary",
+                            format!(
+                                "{k:?} is not a key of this design (expected some of {}; an array element is written \"key[i]\")",
+                                allowed.join(", ")
+                            ),
+                        ));
+                    }
+                    r.check_finite(k).map_err(|m| KeyError::new("vary", m))?;
+                }
+                if v.0.len() == 2 && v.0[0].0 == v.0[1].0 {
+                    return Err(KeyError::new("vary", "the same key twice"));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// The part of a figure's file name that tells the second axis' values
+/// apart (only when it has several): `_l2` for l/r, `_lengths1-0.8` for
+/// `"lengths[1]" = -0.8`.
+fn figure_tag(z: &Option<Axis>, value: f64) -> String {
+    match z {
+        Some(a) if a.values.len() > 1 => {
+            let short: String = if a.key == "l_over_r" {
+                "l".into()
+            } else {
+                a.key
+                    .chars()
+                    .filter(|c| c.is_ascii_alphanumeric() || *c == '_')
+                    .collect()
+            };
+            format!("_{short}{value}")
+        }
+        _ => String::new(),
     }
 }
 
@@ -90,13 +358,14 @@ impl Spec for Sweep {
         map: Some(SWEEP_MAP),
         orientation: OrientationRule::None,
     };
+    const RUNS_ON: RunsOn = RunsOn::Symmetric;
 
     fn validate(&self, common: &Common, design: &Design) -> Result<(), KeyError> {
-        self.r_over_r.check("R_over_r")?;
-        if let Some(l) = &self.l_over_r {
-            l.check("l_over_r")?;
+        self.check_form(design)?;
+        if let Some(m) = &self.modes {
+            super::poses::check_modes(m)?;
+            check_family_modes(design, "modes", m.iter().map(|m| m.0))?;
         }
-        super::poses::check_modes(&self.modes)?;
         if self.matrices.is_empty() {
             return Err(KeyError::new(
                 "matrices",
@@ -111,19 +380,23 @@ impl Spec for Sweep {
                 ));
             }
         }
-        no_stroke(Self::KIND, design)?;
         let points = self.points(design);
-        check_designs("R_over_r", design, &points)?;
-        let maps = (points.len() * self.modes.len()) as f64;
+        let key = if self.vary.is_some() { "vary" } else { "R_over_r" };
+        for &pt in &points {
+            self.design_at(design, pt)
+                .map_err(|e| KeyError::new(key, e.to_string()))?;
+        }
+        let maps = (points.len() * self.modes(design).len()) as f64;
         check_map_cost(common.map().samples_of(maps))
     }
 
     fn outputs(&self, common: &Common) -> Vec<String> {
         let name = &common.name;
-        let lrs = self.l_over_r.map_or_else(|| vec![f64::NAN], |r| r.values());
+        let (_, z) = self.axes(&common.design);
+        let zs = z.as_ref().map_or_else(|| vec![f64::NAN], |a| a.values.clone());
         let mut out = vec![format!("{name}.csv")];
-        for &lr in &lrs {
-            let tag = figure_tag(&lrs, lr);
+        for &v in &zs {
+            let tag = figure_tag(&z, v);
             out.extend(files(&format!("{name}{tag}_S"), &["png", "svg"]));
             for m in &self.matrices {
                 out.extend(files(&format!("{name}{tag}_kappa_{}", m.0), &["png", "svg"]));
@@ -140,16 +413,19 @@ impl Spec for Sweep {
 /// One row of a sweep.
 #[derive(Debug, Clone, Copy)]
 pub struct SweepRow {
-    /// R/r.
-    pub r_over_r: f64,
-    /// l/r.
-    pub l_over_r: f64,
+    /// The x-axis value (R/r in the ratio form).
+    pub x: f64,
+    /// The second axis' value (l/r in the ratio form; NaN without one).
+    pub z: f64,
     /// Working mode.
     pub mode: WorkingMode,
     /// Matrix.
     pub matrix: Matrix,
-    /// Exact workspace area (m²).
+    /// Workspace area (m²): exact for the paper's design without a stroke,
+    /// estimated otherwise.
     pub s: f64,
+    /// The bound on the error of `s` (m²; 0 when exact).
+    pub s_error: f64,
     /// Mean kappa* over the workspace.
     pub kappa_mean: f64,
     /// Mean kappa over the (x, y, theta) set.
@@ -158,25 +434,40 @@ pub struct SweepRow {
     pub s_grid: f64,
 }
 
-/// The design at (R/r, l/r) keeping r, L and the R reading of `base`.
+/// The design at (R/r, l/r) keeping r, L, the stroke and the R reading of
+/// the paper's `base`.
 pub(super) fn derived(base: &Design, r_over_r: f64, l_over_r: f64) -> Result<Design, StudyError> {
+    let p = super::paper_of(base);
     Design::build(&DesignParams {
-        r: base.r(),
-        l: l_over_r * base.r(),
-        offset: Offset::R(r_over_r * base.r(), base.reading()),
-        char_len: Some(base.char_len()),
-        stroke: None,
+        r: p.r,
+        l: l_over_r * p.r,
+        offset: Offset::R(r_over_r * p.r, p.reading),
+        char_len: p.char_len,
+        stroke: p.stroke,
     })
     .map_err(|e| StudyError::Invalid(format!("sweep point R/r = {r_over_r}, l/r = {l_over_r}: {e}")))
 }
 
-/// Every (R/r, l/r, mode, matrix) row, with one progress bar over all maps.
+/// The workspace area of `d` in `mode` and the bound on its error: exact
+/// (error 0) where it is a polygon, estimated to [`AREA_TOLERANCE`]
+/// otherwise.
+fn area_of(d: &Design, mode: WorkingMode) -> (f64, f64) {
+    match exact_area(d) {
+        Some(s) => (s, 0.0),
+        None => {
+            let e = area_estimate(d, mode, AREA_TOLERANCE);
+            (e.area, e.error)
+        }
+    }
+}
+
+/// Every (point, mode, matrix) row of the designs `designs` (each with
+/// its x and z), with one progress bar over all maps.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn sweep_rows(
     ctx: &Ctx,
     label: &str,
-    base: &Design,
-    points: &[(f64, f64)],
+    designs: &[(f64, f64, Design)],
     modes: &[WorkingMode],
     matrices: &[Matrix],
     resolution: usize,
@@ -185,15 +476,14 @@ pub(super) fn sweep_rows(
     let search = search(samples);
     let which = Matrix::ALL.map(|m| matrices.contains(&m));
     ctx.progress
-        .start(label, (points.len() * modes.len() * resolution * resolution) as u64);
+        .start(label, (designs.len() * modes.len() * resolution * resolution) as u64);
     let mut rows = Vec::new();
-    for &(rr, lr) in points {
-        let d = derived(base, rr, lr)?;
-        let s = exact_area(&d);
-        let grid = grid_for(&d, None, resolution);
+    for (x, z, d) in designs {
+        let grid = grid_for(d, None, resolution);
         for &mode in modes {
+            let (s, s_error) = area_of(d, mode);
             let set = kappa_star_maps_for(
-                &d,
+                d,
                 mode,
                 grid,
                 &search,
@@ -205,11 +495,12 @@ pub(super) fn sweep_rows(
             let (mean, mean_xyt) = (set.mean_kappa_star(), set.mean_kappa_xyt());
             for &m in matrices {
                 rows.push(SweepRow {
-                    r_over_r: rr,
-                    l_over_r: lr,
+                    x: *x,
+                    z: *z,
                     mode,
                     matrix: m,
                     s,
+                    s_error,
                     kappa_mean: mean[m.slot()],
                     kappa_mean_xyt: mean_xyt[m.slot()],
                     s_grid: set.grid_area(),
@@ -219,6 +510,14 @@ pub(super) fn sweep_rows(
     }
     ctx.progress.finish();
     Ok(rows)
+}
+
+/// The designs of a ratio sweep at `points` (R/r, l/r).
+pub(super) fn ratio_designs(base: &Design, points: &[(f64, f64)]) -> Result<Vec<(f64, f64, Design)>, StudyError> {
+    points
+        .iter()
+        .map(|&(rr, lr)| Ok((rr, lr, derived(base, rr, lr)?)))
+        .collect()
 }
 
 /// The x value of the maximum of `y` (first one on ties).
@@ -232,7 +531,8 @@ pub(crate) fn argmax(x: &[f64], y: &[f64]) -> Option<f64> {
     best.map(|(a, _)| a)
 }
 
-/// What the figures of one l/r add to the study's files, report and summary.
+/// What the figures of one second-axis value add to the study's files,
+/// report and summary.
 #[derive(Default)]
 struct Written {
     files: Vec<String>,
@@ -240,18 +540,36 @@ struct Written {
     summary: Vec<String>,
 }
 
-/// The rows of one l/r, for one mode and matrix.
-fn select(rows: &[SweepRow], lr: f64, mode: WorkingMode, m: Matrix) -> Vec<&SweepRow> {
+/// The rows of one second-axis value, for one mode and matrix.
+fn select(rows: &[SweepRow], z: f64, mode: WorkingMode, m: Matrix) -> Vec<&SweepRow> {
     rows.iter()
-        .filter(|r| r.l_over_r == lr && r.mode == mode && r.matrix == m)
+        .filter(|r| (r.z == z || (r.z.is_nan() && z.is_nan())) && r.mode == mode && r.matrix == m)
         .collect()
 }
 
-/// The figure of S against R/r at one l/r, with where S is maximal (S is
-/// exact and can be flat over a range of R/r: marked where it is within
-/// 1e-9, relative, of its maximum) and, at the paper's l/r, its claim.
-fn s_figure(ctx: &Ctx, stem: &str, first: &[&SweepRow], lr: f64, out: &mut Written) -> Result<(), StudyError> {
-    let x: Vec<f64> = first.iter().map(|r| r.r_over_r).collect();
+/// How one figure of a sweep is labelled: its x axis, the second axis'
+/// value (`l/r = 2`), and whether the paper's claims apply.
+struct Labels<'a> {
+    x: &'a Axis,
+    /// `, l/r = 2` or empty.
+    at: String,
+    paper: bool,
+}
+
+/// The figure of S against x at one second-axis value, one curve per mode
+/// where the modes' workspaces differ (a 3-PRR with a stroke), with where
+/// S is maximal (an exact S can be flat over a range: marked where it is
+/// within 1e-9, relative, of its maximum) and, for the paper's ratios at
+/// its l/r, its claim.
+fn s_figure(
+    ctx: &Ctx,
+    stem: &str,
+    curves: &[(String, Vec<&SweepRow>)],
+    lab: &Labels,
+    out: &mut Written,
+) -> Result<(), StudyError> {
+    let first = &curves[0].1;
+    let x: Vec<f64> = first.iter().map(|r| r.x).collect();
     let y: Vec<f64> = first.iter().map(|r| r.s).collect();
     let s_max = y
         .iter()
@@ -264,6 +582,7 @@ fn s_figure(ctx: &Ctx, stem: &str, first: &[&SweepRow], lr: f64, out: &mut Writt
         .filter(|(_, v)| **v >= s_max * (1.0 - 1e-9))
         .map(|(&a, _)| a)
         .collect();
+    let xl = &lab.x.label;
     let mut markers: Vec<Marker> = Vec::new();
     match (at_max.first(), at_max.last()) {
         (Some(&a), Some(&b)) if b > a => {
@@ -280,50 +599,78 @@ fn s_figure(ctx: &Ctx, stem: &str, first: &[&SweepRow], lr: f64, out: &mut Writt
         }
         (Some(&a), _) => markers.push(Marker {
             x: a,
-            label: format!("max at R/r = {a:.2}"),
+            label: format!(
+                "max at {} = {a:.2}",
+                if lab.paper || lab.x.key == "R_over_r" {
+                    "R/r"
+                } else {
+                    lab.x.key.as_str()
+                }
+            ),
             claimed: false,
         }),
         _ => {}
     }
     // The paper's claims are for l/r = 2 (its Figs 9-12).
-    if (lr - paper::L_OVER_R).abs() < 1e-9 {
+    if lab.paper {
         markers.push(Marker {
             x: paper::S_MAX_AT,
             label: format!("paper: max at {}", paper::S_MAX_AT),
             claimed: true,
         });
     }
+    let series: Vec<Series> = curves
+        .iter()
+        .map(|(name, rows)| Series {
+            name: name.clone(),
+            x: rows.iter().map(|r| r.x).collect(),
+            y: rows.iter().map(|r| r.s).collect(),
+        })
+        .collect();
+    let title = format!("Workspace area S against {}{}", short(lab.x), lab.at);
     let f = written(
-        plot::curves(
-            &[Series {
-                name: "S".into(),
-                x: x.clone(),
-                y,
-            }],
-            "R/r",
-            "S (m²)",
-            &format!("Workspace area S against R/r, l/r = {lr}"),
-            &markers,
-            &ctx.dir.join(stem),
-        ),
+        plot::curves(&series, xl, "S (m²)", &title, &markers, &ctx.dir.join(stem)),
         ctx.dir,
     )?;
-    out.report += &md_images(&f, &format!("S against R/r, l/r = {lr}"));
+    out.report += &md_images(&f, &format!("S against {}{}", short(lab.x), lab.at));
     out.files.extend(f);
     if let (Some(a), Some(b)) = (at_max.first(), at_max.last()) {
-        out.summary
-            .push(format!("S max {s_max:.6} m² at R/r = {a:.2}..{b:.2} (l/r = {lr})"));
+        let at = lab.at.trim_start_matches(", ");
+        let name = if lab.x.key == "R_over_r" {
+            "R/r"
+        } else {
+            lab.x.key.as_str()
+        };
+        // The paper's summary keeps its historical `a..b` form.
+        let span = if a == b && !lab.paper {
+            format!("{a:.2}")
+        } else {
+            format!("{a:.2}..{b:.2}")
+        };
+        out.summary.push(if at.is_empty() {
+            format!("S max {s_max:.6} m² at {name} = {span}")
+        } else {
+            format!("S max {s_max:.6} m² at {name} = {span} ({at})")
+        });
     }
     Ok(())
 }
 
-/// The figure of the mean kappa* of `m` against R/r at one l/r, one curve
-/// per mode, with each curve's maximum and, at the paper's l/r, its claim.
+/// The x axis as titles name it: `R/r`, or the key.
+fn short(a: &Axis) -> &str {
+    if a.key == "R_over_r" { "R/r" } else { &a.key }
+}
+
+/// The figure of the mean kappa* of `m` against x at one second-axis
+/// value, one curve per mode, with each curve's maximum and, for the
+/// paper's ratios at its l/r, its claim.
+#[allow(clippy::too_many_arguments)]
 fn kappa_figure(
     ctx: &Ctx,
     stem: &str,
     rows: &[SweepRow],
-    lr: f64,
+    z: f64,
+    lab: &Labels,
     modes: &[WorkingMode],
     m: Matrix,
     out: &mut Written,
@@ -331,10 +678,10 @@ fn kappa_figure(
     let series: Vec<Series> = modes
         .iter()
         .map(|&mode| {
-            let rs = select(rows, lr, mode, m);
+            let rs = select(rows, z, mode, m);
             Series {
                 name: format!("WM{}", mode.number()),
-                x: rs.iter().map(|r| r.r_over_r).collect(),
+                x: rs.iter().map(|r| r.x).collect(),
                 y: rs.iter().map(|r| r.kappa_mean).collect(),
             }
         })
@@ -349,7 +696,7 @@ fn kappa_figure(
             })
         })
         .collect();
-    if (lr - paper::L_OVER_R).abs() < 1e-9 && m != Matrix::B && modes.contains(&WorkingMode::ALL[1]) {
+    if lab.paper && m != Matrix::B && modes.contains(&WorkingMode::ALL[1]) {
         markers.push(Marker {
             x: paper::WM2_OPTIMUM_AT,
             label: format!("paper: WM2 max at {}", paper::WM2_OPTIMUM_AT),
@@ -357,13 +704,15 @@ fn kappa_figure(
         });
     }
     let title = format!(
-        "Mean of max over theta of kappa({}) against R/r, l/r = {lr}",
-        m.paper_name()
+        "Mean of max over theta of kappa({}) against {}{}",
+        m.paper_name(),
+        short(lab.x),
+        lab.at
     );
     let f = written(
         plot::curves(
             &series,
-            "R/r",
+            &lab.x.label,
             &format!("mean kappa*({})", m.paper_name()),
             &title,
             &markers,
@@ -376,31 +725,40 @@ fn kappa_figure(
     Ok(())
 }
 
-/// `<name>.csv`: one row per (R/r, l/r, mode, matrix).
-fn write_rows(ctx: &Ctx, name: &str, rows: &[SweepRow], resolution: usize) -> Result<String, StudyError> {
-    let mut csv = Csv::new(&[
-        "R_over_r",
-        "l_over_r",
-        "mode",
-        "matrix",
-        "S",
-        "kappa_mean",
-        "kappa_mean_xyt",
-        "S_grid",
-        "resolution",
-    ]);
+/// `<name>.csv`: one row per (point, mode, matrix); the point's columns are
+/// the axes' keys (`R_over_r,l_over_r`, or the varied keys as written),
+/// and `S_error` appears when some S is estimated.
+fn write_rows(
+    ctx: &Ctx,
+    name: &str,
+    axes: &[&Axis],
+    rows: &[SweepRow],
+    resolution: usize,
+) -> Result<String, StudyError> {
+    let estimated = rows.iter().any(|r| r.s_error != 0.0);
+    let mut header: Vec<&str> = axes.iter().map(|a| a.key.as_str()).collect();
+    header.extend(["mode", "matrix", "S"]);
+    if estimated {
+        header.push("S_error");
+    }
+    header.extend(["kappa_mean", "kappa_mean_xyt", "S_grid", "resolution"]);
+    let mut csv = Csv::new(&header);
     for r in rows {
-        csv.row(&[
-            num(r.r_over_r),
-            num(r.l_over_r),
-            r.mode.number().to_string(),
-            r.matrix.to_string(),
-            num(r.s),
+        let mut cells = vec![num(r.x)];
+        if axes.len() > 1 {
+            cells.push(num(r.z));
+        }
+        cells.extend([r.mode.number().to_string(), r.matrix.to_string(), num(r.s)]);
+        if estimated {
+            cells.push(num(r.s_error));
+        }
+        cells.extend([
             num(r.kappa_mean),
             num(r.kappa_mean_xyt),
             num(r.s_grid),
             resolution.to_string(),
         ]);
+        csv.row(&cells);
     }
     let csv_name = format!("{name}.csv");
     csv.write(&ctx.dir.join(&csv_name))?;
@@ -410,48 +768,106 @@ fn write_rows(ctx: &Ctx, name: &str, rows: &[SweepRow], resolution: usize) -> Re
 fn run(ctx: &Ctx, common: &Common, s: &Sweep) -> Result<StudyOutput, StudyError> {
     let name = &common.name;
     let resolution = common.map().resolution;
-    let modes: Vec<WorkingMode> = s.modes.iter().map(|m| m.0).collect();
+    let modes = s.modes(ctx.design);
     let matrices: Vec<Matrix> = s.matrices.iter().map(|m| m.0).collect();
-    let lrs = s.l_over_r_values(ctx.design);
-    let points = s.points(ctx.design);
-    let rows = sweep_rows(
-        ctx,
-        name,
-        ctx.design,
-        &points,
-        &modes,
-        &matrices,
-        resolution,
-        common.map().samples,
-    )?;
-    let mut out = Written {
-        files: vec![write_rows(ctx, name, &rows, resolution)?],
-        report: format!(
-            "## {name} (sweep)\n\nWorkspace area S and mean conditioning against R/r ({} reading of R), as the paper's Figs 9-12; {resolution}×{resolution} cells per map.\n\n",
-            ctx.design.reading().as_str(),
+    let (x_axis, z_axis) = s.axes(ctx.design);
+    let designs: Vec<(f64, f64, Design)> = s
+        .points(ctx.design)
+        .into_iter()
+        .map(|pt| Ok((pt.0, pt.1, s.design_at(ctx.design, pt)?)))
+        .collect::<Result<_, StudyError>>()?;
+    let rows = sweep_rows(ctx, name, &designs, &modes, &matrices, resolution, common.map().samples)?;
+    let axes: Vec<&Axis> = std::iter::once(&x_axis).chain(z_axis.as_ref()).collect();
+    let intro = match ctx.design.paper() {
+        Some(p) if s.vary.is_none() => format!(
+            "Workspace area S and mean conditioning against R/r ({} reading of R), as the paper's Figs 9-12",
+            p.reading.as_str()
         ),
+        _ => format!(
+            "Workspace area S and mean conditioning against {}{}",
+            x_axis.key,
+            z_axis
+                .as_ref()
+                .map_or_else(String::new, |z| format!(", one figure per {}", z.key))
+        ),
+    };
+    let mut out = Written {
+        files: vec![write_rows(ctx, name, &axes, &rows, resolution)?],
+        report: format!("## {name} (sweep)\n\n{intro}; {resolution}×{resolution} cells per map.\n\n"),
         summary: Vec::new(),
     };
-    for &lr in &lrs {
-        let tag = figure_tag(&lrs, lr);
-        // S (identical for every mode with infinite rails).
-        let first = select(&rows, lr, modes[0], matrices[0]);
-        s_figure(ctx, &format!("{name}{tag}_S"), &first, lr, &mut out)?;
+    if rows.iter().any(|r| r.s_error != 0.0) {
+        out.report += &format!(
+            "S is not a polygon for these designs: it is estimated to {AREA_TOLERANCE:e} relative (the bound on its error is the CSV's S_error).\n\n"
+        );
+    }
+    // The workspaces of the modes differ only for a 3-PRR with a stroke.
+    let per_mode = ctx.design.has_prr_stroke();
+    let zs = z_axis.as_ref().map_or_else(|| vec![f64::NAN], |a| a.values.clone());
+    for &z in &zs {
+        let tag = figure_tag(&z_axis, z);
+        let ratio = s.vary.is_none();
+        let labels = Labels {
+            x: &x_axis,
+            at: match &z_axis {
+                Some(a) if a.key == "l_over_r" => format!(", l/r = {z}"),
+                Some(a) => format!(", {} = {z}", a.key),
+                None => String::new(),
+            },
+            paper: ratio && (z - paper::L_OVER_R).abs() < 1e-9,
+        };
+        let curves: Vec<(String, Vec<&SweepRow>)> = if per_mode {
+            modes
+                .iter()
+                .map(|&m| (format!("S, WM{}", m.number()), select(&rows, z, m, matrices[0])))
+                .collect()
+        } else {
+            vec![("S".into(), select(&rows, z, modes[0], matrices[0]))]
+        };
+        s_figure(ctx, &format!("{name}{tag}_S"), &curves, &labels, &mut out)?;
         for &m in &matrices {
-            kappa_figure(ctx, &format!("{name}{tag}_kappa_{m}"), &rows, lr, &modes, m, &mut out)?;
+            kappa_figure(
+                ctx,
+                &format!("{name}{tag}_kappa_{m}"),
+                &rows,
+                z,
+                &labels,
+                &modes,
+                m,
+                &mut out,
+            )?;
         }
     }
     out.report += &format!("Data: {}.\n", out.files[0]);
     let empty: Vec<String> = rows
         .iter()
         .filter(|r| r.mode == modes[0] && r.matrix == matrices[0] && r.kappa_mean.is_nan())
-        .map(|r| format!("{}/{}", r.r_over_r, r.l_over_r))
+        .map(|r| {
+            if r.z.is_nan() {
+                format!("{}", r.x)
+            } else {
+                format!("{}/{}", r.x, r.z)
+            }
+        })
+        .collect();
+    let axes_text: Vec<&str> = axes
+        .iter()
+        .map(|a| {
+            if a.key == "R_over_r" {
+                "R/r"
+            } else if a.key == "l_over_r" {
+                "l/r"
+            } else {
+                a.key.as_str()
+            }
+        })
         .collect();
     let warnings = if empty.is_empty() {
         Vec::new()
     } else {
         vec![format!(
-            "no reachable cell (empty workspace) at R/r / l/r = {}: the mean conditioning there is undefined (NaN)",
+            "no reachable cell (empty workspace) at {} = {}: the mean conditioning there is undefined (NaN)",
+            axes_text.join(" / "),
             empty.join(", ")
         )]
     };

@@ -2,8 +2,8 @@
 //! its polygon (vertices, counter-clockwise) and its exact area S
 //! (`docs/model.md`, "Isoconditioning loci and global indices").
 
-use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, files};
-use crate::app::keys::{KeyError, no_stroke};
+use super::{Common, Ctx, RunsOn, Shared, Spec, StudyError, StudyOutput, files};
+use crate::app::keys::KeyError;
 use crate::app::output::{Csv, num, write_json};
 use crate::kinematics::design::Design;
 use crate::kinematics::workspace::{area, default_box, polygon};
@@ -30,8 +30,18 @@ impl Spec for Workspace {
         ..Shared::NONE
     };
 
+    const RUNS_ON: RunsOn = RunsOn::Paper;
+
     fn validate(&self, _: &Common, design: &Design) -> Result<(), KeyError> {
-        no_stroke(Self::KIND, design)
+        match design.paper().and_then(|p| p.stroke) {
+            Some([lo, hi]) => Err(KeyError::new(
+                "kind",
+                format!(
+                    "workspace with design.stroke = [{lo}, {hi}] m: the workspace polygon assumes infinite rails (with a stroke the reach depends on the working mode: global_indices estimates its area)"
+                ),
+            )),
+            None => Ok(()),
+        }
     }
 
     fn outputs(&self, common: &Common) -> Vec<String> {
@@ -40,7 +50,11 @@ impl Spec for Workspace {
 
     fn run(&self, ctx: &Ctx, common: &Common) -> Result<StudyOutput, StudyError> {
         let name = &common.name;
-        let poly = polygon(ctx.design);
+        let paper = ctx
+            .design
+            .paper()
+            .ok_or_else(|| StudyError::Invalid("workspace: not the paper's design".into()))?;
+        let poly = polygon(ctx.design, paper);
         let s = area(&poly);
         let mut csv = Csv::new(&["vertex", "x", "y"]);
         for (i, v) in poly.iter().enumerate() {
