@@ -313,6 +313,15 @@ fn scenario_cases() -> Vec<(&'static str, String, Vec<&'static str>)> {
             vec!["study[1].R_over_r"],
         ),
         (
+            // 3751 × 3001 designs: refused from the count alone, before
+            // any design is built (building them took 11 s and 1.6 GB).
+            "sweep too costly",
+            format!(
+                "{DESIGN}[[study]]\nname = \"w\"\nkind = \"sweep\"\nR_over_r = [0.25, 4.0, 0.001]\nl_over_r = [1.0, 4.0, 0.001]\n"
+            ),
+            vec!["study[1]", "orientations"],
+        ),
+        (
             "sweep too long",
             format!("{DESIGN}[[study]]\nname = \"w\"\nkind = \"sweep\"\nR_over_r = [0.1, 1000.0, 0.001]\n"),
             vec!["study[1].R_over_r", "10 000"],

@@ -49,9 +49,7 @@ impl Spec for KappaMapPanels {
 
     fn validate(&self, common: &Common, design: &Design) -> Result<(), KeyError> {
         if let Some(m) = &self.modes {
-            if m.len() > 8 {
-                return Err(KeyError::new("modes", "expected 1 to 8 working modes (one panel each)"));
-            }
+            // At most eight: a ninth would repeat one.
             check_modes(m)?;
             check_family_modes(design, "modes", m.iter().map(|m| m.0))?;
         }

@@ -380,14 +380,17 @@ impl Spec for Sweep {
                 ));
             }
         }
-        let points = self.points(design);
+        // The cost first, counted from the axes: a refused sweep must not
+        // build its designs (two 10 001-value axes are 1e8 of them).
+        let (x, z) = self.axes(design);
+        let count = x.values.len() as f64 * z.as_ref().map_or(1.0, |z| z.values.len() as f64);
+        check_map_cost(common.map().samples_of(count * self.modes(design).len() as f64))?;
         let key = if self.vary.is_some() { "vary" } else { "R_over_r" };
-        for &pt in &points {
+        for pt in self.points(design) {
             self.design_at(design, pt)
                 .map_err(|e| KeyError::new(key, e.to_string()))?;
         }
-        let maps = (points.len() * self.modes(design).len()) as f64;
-        check_map_cost(common.map().samples_of(maps))
+        Ok(())
     }
 
     fn outputs(&self, common: &Common) -> Vec<String> {
