@@ -124,7 +124,7 @@ fn no_source_file_is_over_1000_lines() {
 }
 
 /// The project stands on its own: no shipped file points at design notes
-/// outside the repository (`../` paths or the team's shared pages); what
+/// outside the repository (`../` paths or the team's design pages); what
 /// the code relies on is in `docs/`.
 #[test]
 fn no_file_points_outside_the_repository() {
@@ -146,7 +146,7 @@ fn no_file_points_outside_the_repository() {
     files.extend(["README.md", "ARCHITECTURE.md", "Cargo.toml"].map(|f| root.join(f)));
     // Spelled in pieces so that this file does not match itself.
     let banned = [
-        ["..", "/shared"].concat(),
+        ["../", "sh", "ared"].concat(),
         ["MODEL", ".md"].concat(),
         ["FAMILIES", ".md"].concat(),
         ["HOUSE", ".md"].concat(),

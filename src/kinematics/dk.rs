@@ -357,31 +357,8 @@ impl Design {
                 return Ok(Vec::new());
             }
         }
-        // Architecture singularity: the centre triangle congruent to the
-        // platform triangle, C_i = t + R(phi)·beta_i, with equal radii.
-        // Every pose with theta = phi and |p - t| = lambda closes the legs.
-        // F does not vanish identically there (only at theta = phi, to high
-        // order, where M(phi) = 0), so the test on F below never sees it.
-        if lam[0] == lam[1] && lam[1] == lam[2] {
-            let abar = (a[0] + a[1] + a[2]) / 3.0;
-            let bbar = (beta[0] + beta[1] + beta[2]) / 3.0;
-            let (mut sn, mut cs) = (0.0, 0.0);
-            for i in 0..3 {
-                let (w, v) = (a[i] - abar, beta[i] - bbar);
-                sn += v.x * w.y - v.y * w.x;
-                cs += v.dot(&w);
-            }
-            let phi = sn.atan2(cs);
-            let (s, c) = phi.sin_cos();
-            let dev = (0..3)
-                .map(|i| {
-                    let v = beta[i] - bbar;
-                    (a[i] - abar - V2::new(c * v.x - s * v.y, s * v.x + c * v.y)).norm()
-                })
-                .fold(0.0, f64::max);
-            if dev <= 1e-12 * self.scale() {
-                return Err(DkError::Degenerate);
-            }
+        if self.architecture_singular(&a, &lam) {
+            return Err(DkError::Degenerate);
         }
         let prob = Problem {
             design: self,
@@ -392,47 +369,7 @@ impl Design {
         };
         let scale = self.scale();
 
-        // Fourier coefficients g_0..g_4 of F by a 16-point DFT (exact for
-        // degree 4 up to rounding; aliasing would need degree >= 8).
-        const N: usize = 16;
-        let samples: [f64; N] =
-            std::array::from_fn(|j| prob.eliminate(2.0 * std::f64::consts::PI * j as f64 / N as f64).0);
-        let g: [Complex<f64>; 5] = std::array::from_fn(|k| {
-            let mut acc = Complex::new(0.0, 0.0);
-            for (j, &f) in samples.iter().enumerate() {
-                let ang = -2.0 * std::f64::consts::PI * (k * j) as f64 / N as f64;
-                acc += Complex::from_polar(f, ang);
-            }
-            acc / N as f64
-        });
-        let big = g.iter().map(|c| c.norm()).fold(0.0, f64::max);
-        // F is a sum of terms of size ~scale⁶; below this it is zero.
-        if big <= 1e-13 * scale.powi(6) {
-            return Err(DkError::Degenerate);
-        }
-        let kmax = (0..5).rev().find(|&k| g[k].norm() > 1e-12 * big).unwrap_or(0);
-        let mut thetas: Vec<f64> = Vec::new();
-        if kmax > 0 {
-            // z^kmax·F(z) = sum_{m=0}^{2kmax} g_{m-kmax} z^m, g_{-k} = conj(g_k).
-            let coeffs: Vec<Complex<f64>> = (0..=2 * kmax)
-                .map(|m| {
-                    let k = m as i64 - kmax as i64;
-                    if k >= 0 {
-                        g[k as usize] / big
-                    } else {
-                        g[(-k) as usize].conj() / big
-                    }
-                })
-                .collect();
-            for z in aberth_roots(&coeffs) {
-                // Roots come in pairs z, 1/conj(z); real solutions sit on the
-                // circle. A near-double real root may split off it by
-                // ~sqrt(eps): keep a wide band and let Newton decide.
-                if (z.norm() - 1.0).abs() < 1e-3 {
-                    thetas.push(z.arg());
-                }
-            }
-        }
+        let thetas = theta_candidates(&prob, scale)?;
 
         let mut sols: Vec<Assembly> = Vec::new();
         for theta in thetas {
@@ -461,6 +398,39 @@ impl Design {
         }
         sols.sort_by(|s, t| s.pose.theta.total_cmp(&t.pose.theta));
         Ok(sols)
+    }
+
+
+    /// Architecture singularity: the centre triangle congruent to the
+    /// platform triangle, C_i = t + R(phi)·beta_i, with equal radii. Every
+    /// pose with theta = phi and |p - t| = lambda closes the legs. F does
+    /// not vanish identically there (only at theta = phi, to high order,
+    /// where M(phi) = 0), so the test on F in [`theta_candidates`] never
+    /// sees it.
+    fn architecture_singular(&self, a: &[V2; 3], lam: &[f64; 3]) -> bool {
+        let beta = self.platform().points();
+        if !(lam[0] == lam[1] && lam[1] == lam[2]) {
+            return false;
+        }
+        {
+            let abar = (a[0] + a[1] + a[2]) / 3.0;
+            let bbar = (beta[0] + beta[1] + beta[2]) / 3.0;
+            let (mut sn, mut cs) = (0.0, 0.0);
+            for i in 0..3 {
+                let (w, v) = (a[i] - abar, beta[i] - bbar);
+                sn += v.x * w.y - v.y * w.x;
+                cs += v.dot(&w);
+            }
+            let phi = sn.atan2(cs);
+            let (s, c) = phi.sin_cos();
+            let dev = (0..3)
+                .map(|i| {
+                    let v = beta[i] - bbar;
+                    (a[i] - abar - V2::new(c * v.x - s * v.y, s * v.x + c * v.y)).norm()
+                })
+                .fold(0.0, f64::max);
+            dev <= 1e-12 * self.scale()
+        }
     }
 
     /// Adds the solution `x` with residual `res` to `sols`, or keeps the
@@ -614,4 +584,51 @@ mod tests {
             assert!((got - want).abs() < 1e-12, "{r:?}");
         }
     }
+}
+
+/// The candidate orientations of the assemblies: the arguments of the roots
+/// of F near the unit circle (refined by Newton afterwards).
+fn theta_candidates(prob: &Problem, scale: f64) -> Result<Vec<f64>, DkError> {
+    // Fourier coefficients g_0..g_4 of F by a 16-point DFT (exact for
+    // degree 4 up to rounding; aliasing would need degree >= 8).
+    const N: usize = 16;
+    let samples: [f64; N] =
+        std::array::from_fn(|j| prob.eliminate(2.0 * std::f64::consts::PI * j as f64 / N as f64).0);
+    let g: [Complex<f64>; 5] = std::array::from_fn(|k| {
+        let mut acc = Complex::new(0.0, 0.0);
+        for (j, &f) in samples.iter().enumerate() {
+            let ang = -2.0 * std::f64::consts::PI * (k * j) as f64 / N as f64;
+            acc += Complex::from_polar(f, ang);
+        }
+        acc / N as f64
+    });
+    let big = g.iter().map(|c| c.norm()).fold(0.0, f64::max);
+    // F is a sum of terms of size ~scale⁶; below this it is zero.
+    if big <= 1e-13 * scale.powi(6) {
+        return Err(DkError::Degenerate);
+    }
+    let kmax = (0..5).rev().find(|&k| g[k].norm() > 1e-12 * big).unwrap_or(0);
+    let mut thetas: Vec<f64> = Vec::new();
+    if kmax > 0 {
+        // z^kmax·F(z) = sum_{m=0}^{2kmax} g_{m-kmax} z^m, g_{-k} = conj(g_k).
+        let coeffs: Vec<Complex<f64>> = (0..=2 * kmax)
+            .map(|m| {
+                let k = m as i64 - kmax as i64;
+                if k >= 0 {
+                    g[k as usize] / big
+                } else {
+                    g[(-k) as usize].conj() / big
+                }
+            })
+            .collect();
+        for z in aberth_roots(&coeffs) {
+            // Roots come in pairs z, 1/conj(z); real solutions sit on the
+            // circle. A near-double real root may split off it by
+            // ~sqrt(eps): keep a wide band and let Newton decide.
+            if (z.norm() - 1.0).abs() < 1e-3 {
+                thetas.push(z.arg());
+            }
+        }
+    }
+    Ok(thetas)
 }
