@@ -218,7 +218,16 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    match execute(cli.command) {
+    let outcome = execute(cli.command);
+    if outcome.is_err() && isoloci::app::output::interrupted() {
+        // A signal is removing the unfinished results, which is what made
+        // this fail (a file vanished under a worker): the handler says so
+        // and ends the process.
+        loop {
+            std::thread::park();
+        }
+    }
+    match outcome {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(e)) => {
             eprintln!("error: {e:#}");
@@ -373,6 +382,7 @@ fn run(file: &Path, out: Option<PathBuf>, quiet: bool, threads: Option<u16>) -> 
     let summary = isoloci::app::run::run(&s, &out, &options, |event| match event {
         // Start-up notes (stale folders of killed runs) are said even when quiet.
         Event::Note(note) => eprintln!("note: {note}"),
+        Event::Warning(w) => eprintln!("warning: {w}"),
         Event::Study { index, of, name } if !quiet => eprintln!("[{index}/{of}] {name}"),
         Event::Study { .. } => {}
     })
@@ -396,6 +406,12 @@ fn run(file: &Path, out: Option<PathBuf>, quiet: bool, threads: Option<u16>) -> 
     }
     if !quiet {
         eprintln!("results in {}", out.display());
+    }
+    if let Some(sig) = isoloci::app::output::late_signal() {
+        eprintln!(
+            "note: interrupted (signal {sig}) after the results were written to {}: they are complete",
+            out.display()
+        );
     }
     Ok(())
 }

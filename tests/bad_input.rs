@@ -673,3 +673,252 @@ fn interrupted_runs_leave_no_staging_folder_and_killed_ones_are_cleaned_up() {
         "mine"
     );
 }
+
+/// A scenario that runs in well under a second.
+#[cfg(unix)]
+const QUICK: &str = "[design]\nr = 1.0\nl = 2.0\nR = 2.0\n[[study]]\nname = \"p\"\nkind = \"poses\"\nposes = [[0.0, 0.0, 0.0]]\nmodes = [1]\n";
+
+#[cfg(unix)]
+#[test]
+fn marked_folders_holding_links_or_read_only_are_refused_before_any_work() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("s.toml"), QUICK).unwrap();
+    std::fs::write(d.join("victim.txt"), "mine").unwrap();
+    expect(d, &["run", "s.toml", "--out", "md", "-q"], 0, &[]);
+    // A symbolic link put in place of a listed file is the user's: refused,
+    // like a folder in its place, and left as it is.
+    std::fs::remove_file(d.join("md/p.csv")).unwrap();
+    std::os::unix::fs::symlink("../victim.txt", d.join("md/p.csv")).unwrap();
+    expect(
+        d,
+        &["run", "s.toml", "--out", "md"],
+        2,
+        &["--out", "md", "p.csv, a symbolic link"],
+    );
+    assert!(
+        std::fs::symlink_metadata(d.join("md/p.csv"))
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert_eq!(std::fs::read_to_string(d.join("victim.txt")).unwrap(), "mine");
+    // A read-only results folder cannot be replaced: refused up front, not
+    // replaced with a leftover that blocks every later run.
+    expect(d, &["run", "s.toml", "--out", "ro", "-q"], 0, &[]);
+    std::fs::set_permissions(d.join("ro"), std::fs::Permissions::from_mode(0o555)).unwrap();
+    expect(d, &["run", "s.toml", "--out", "ro"], 2, &["--out", "ro", "read-only"]);
+    std::fs::set_permissions(d.join("ro"), std::fs::Permissions::from_mode(0o755)).unwrap();
+    expect(d, &["run", "s.toml", "--out", "ro", "-q"], 0, &[]);
+    assert!(leftovers(d, ".ro.").is_empty(), "{:?}", leftovers(d, ".ro."));
+    // A marker isoloci did not write is said as such.
+    std::fs::write(d.join("ro/.isoloci-results"), "hello\n").unwrap();
+    expect(
+        d,
+        &["run", "s.toml", "--out", "ro"],
+        2,
+        &["not a marker isoloci wrote (bad header)"],
+    );
+}
+
+/// `args` run as the unprivileged user `nobody` (root may write anywhere),
+/// or None when that cannot be arranged.
+#[cfg(unix)]
+fn as_nobody(dir: &Path, args: &[&str]) -> Option<std::process::Output> {
+    let bin = assert_cmd::cargo::cargo_bin("isoloci");
+    let root = std::process::Command::new("id").arg("-u").output().ok()?;
+    let mut cmd = if String::from_utf8_lossy(&root.stdout).trim() == "0" {
+        let mut c = std::process::Command::new("setpriv");
+        c.args(["--reuid=65534", "--regid=65534", "--clear-groups"]).arg(&bin);
+        c
+    } else {
+        std::process::Command::new(&bin)
+    };
+    let out = cmd.current_dir(dir).args(args).output().ok()?;
+    // setpriv missing or not permitted: nothing was run.
+    let err = String::from_utf8_lossy(&out.stderr);
+    (!err.contains("setpriv:")).then_some(out)
+}
+
+#[cfg(unix)]
+#[test]
+fn an_out_folder_that_cannot_be_written_is_an_input_error_said_once() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::set_permissions(d, std::fs::Permissions::from_mode(0o755)).unwrap();
+    std::fs::write(d.join("s.toml"), QUICK).unwrap();
+    std::fs::create_dir(d.join("ro")).unwrap();
+    std::fs::set_permissions(d.join("ro"), std::fs::Permissions::from_mode(0o555)).unwrap();
+    for out in ["ro/x", "ro/deep/x"] {
+        let Some(o) = as_nobody(d, &["run", "s.toml", "--out", out, "-q"]) else {
+            eprintln!("skipped: cannot run as an unprivileged user");
+            return;
+        };
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{out}: {err}");
+        assert!(err.starts_with("error: --out: ") && err.contains(out), "{err}");
+        assert_eq!(err.matches("ermission denied").count(), 1, "said twice: {err}");
+        assert!(std::fs::read_dir(d.join("ro")).unwrap().next().is_none());
+    }
+}
+
+#[test]
+fn an_io_error_is_said_once() {
+    use std::error::Error;
+    let e = isoloci::app::output::IoError {
+        path: PathBuf::from("out/x.csv"),
+        error: std::io::Error::from(std::io::ErrorKind::PermissionDenied),
+    };
+    let text = e.to_string();
+    assert!(text.starts_with("out/x.csv: "), "{text}");
+    // The cause is in the message, so it is not also its source: a chain
+    // printer (anyhow's `{:#}`) would say it twice.
+    assert!(e.source().is_none(), "{text}");
+}
+
+/// The child's stderr, once it exited, and its status code.
+#[cfg(unix)]
+fn finish(child: std::process::Child) -> (Option<i32>, String) {
+    let out = child.wait_with_output().unwrap();
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[cfg(unix)]
+fn kill(child: &std::process::Child, signal: &str) {
+    std::process::Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+}
+
+/// Waits until a staging folder `.NAME.partial-PID` of `d` holds its final
+/// marker (the run is in its final replace), or merely exists.
+#[cfg(unix)]
+fn wait_for(d: &Path, final_marker: bool) {
+    use std::time::{Duration, Instant};
+    let t0 = Instant::now();
+    loop {
+        let ready = leftovers(d, ".partial-").iter().any(|p| {
+            !final_marker
+                || std::fs::read_to_string(d.join(p).join(".isoloci-results"))
+                    .is_ok_and(|m| !m.contains("(being written)"))
+        });
+        if ready {
+            return;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(30), "the run did not get there");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn a_signal_during_the_final_replace_waits_for_it_and_the_run_says_what_happened() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("s.toml"), QUICK).unwrap();
+    let bin = assert_cmd::cargo::cargo_bin("isoloci");
+    let start = || {
+        std::process::Command::new(&bin)
+            .current_dir(d)
+            .args(["run", "s.toml", "--out", "out", "-q"])
+            .env("ISOLOCI_TEST_COMMIT_PAUSE_MS", "1500")
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    // First into a new folder, then replacing the results of the first.
+    for round in 0..2 {
+        let child = start();
+        wait_for(d, true);
+        kill(&child, "-TERM");
+        let (code, err) = finish(child);
+        assert_eq!(code, Some(0), "round {round}: {err}");
+        assert!(
+            err.contains("interrupted (signal 15) after the results were written to out"),
+            "round {round}: {err}"
+        );
+        assert!(
+            !err.contains("error") && !err.contains("removed the unfinished"),
+            "{err}"
+        );
+        let marker = std::fs::read_to_string(d.join("out/.isoloci-results")).unwrap();
+        for f in ["p.csv", "p.json", "summary.json", "report.md"] {
+            assert!(
+                marker.contains(f) && d.join("out").join(f).is_file(),
+                "round {round}: {f}"
+            );
+        }
+        let hidden = leftovers(d, ".out.");
+        assert!(hidden.is_empty(), "round {round} left {hidden:?}");
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn every_terminating_signal_removes_the_staging_folder_and_never_a_folder_of_the_users() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("long.toml"),
+        format!("{DESIGN}[[study]]\nname = \"w\"\nkind = \"sweep\"\nR_over_r = [0.5, 4.0, 0.01]\nmodes = [1, 2]\nresolution = 81\n"),
+    )
+    .unwrap();
+    // Empty folders with the names the old code renamed onto (rename(2)
+    // silently replaces an empty folder): the user's, and kept.
+    std::fs::create_dir(d.join(".out.discarded")).unwrap();
+    std::fs::create_dir(d.join(".out.old")).unwrap();
+    let bin = assert_cmd::cargo::cargo_bin("isoloci");
+    for (signal, code) in [
+        ("-USR1", 138),
+        ("-QUIT", 131),
+        ("-USR2", 140),
+        ("-ALRM", 142),
+        ("-INT", 130),
+    ] {
+        let child = std::process::Command::new(&bin)
+            .current_dir(d)
+            .args(["run", "long.toml", "--out", "out", "-q", "--threads", "1"])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        wait_for(d, false);
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        kill(&child, signal);
+        let (got, err) = finish(child);
+        assert_eq!(got, Some(code), "{signal}: {err}");
+        // The note only: no write error of a worker whose folder vanished.
+        assert!(
+            err.starts_with("interrupted: removed the unfinished results"),
+            "{signal}: {err}"
+        );
+        assert!(!err.contains("error"), "{signal}: {err}");
+        let mut left = leftovers(d, ".out.");
+        left.sort();
+        assert_eq!(left, [".out.discarded", ".out.old"], "{signal}");
+        assert!(!d.join("out").exists());
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn leftovers_of_killed_runs_are_removed_by_the_next_run_whatever_their_stage() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("s.toml"), QUICK).unwrap();
+    expect(d, &["run", "s.toml", "--out", "out", "-q"], 0, &[]);
+    // A killed run's folders: being deleted (marker kept, per the rule that
+    // it goes last), and previous results moved aside.
+    for tag in ["trash", "old"] {
+        let p = d.join(format!(".out.{tag}-999999"));
+        std::fs::create_dir(&p).unwrap();
+        std::fs::write(p.join(".isoloci-results"), "# isoloci results\n").unwrap();
+        std::fs::write(p.join("p.csv"), "x").unwrap();
+    }
+    let err = expect(d, &["run", "s.toml", "--out", "out", "-q"], 0, &["note: removed"]);
+    assert_eq!(err.matches("note: removed").count(), 2, "{err}");
+    assert!(leftovers(d, ".out.").is_empty(), "{:?}", leftovers(d, ".out."));
+}
+

@@ -100,12 +100,15 @@ pub enum Event<'a> {
     },
     /// Something people should know (stale staging folders removed).
     Note(&'a str),
+    /// Something that went wrong without failing the run (the previous
+    /// results could not be deleted once the new ones were in place).
+    Warning(&'a str),
 }
 
 /// Runs every study of `scenario` into `out` (a folder that does not exist
 /// or that an earlier run made: see [`crate::app::output`]); `on_event` is told
-/// each study before it starts, and what the start-up cleaned up. On error
-/// nothing at `out` changes.
+/// each study before it starts, what the start-up cleaned up, and what the
+/// commit could not clean up. On error nothing at `out` changes.
 pub fn run(
     scenario: &Scenario,
     out: &Path,
@@ -116,6 +119,7 @@ pub fn run(
     for note in staging.notes() {
         on_event(Event::Note(note));
     }
+    let design = design_warnings(&scenario.design);
     let mut studies = Vec::new();
     let n = scenario.studies.len();
     for (i, spec) in scenario.studies.iter().enumerate() {
@@ -131,10 +135,12 @@ pub fn run(
             par: options.par,
             progress: options.progress,
         };
-        let output = run_study(&ctx, spec.as_ref()).map_err(|why| RunError::Study {
+        let mut output = run_study(&ctx, spec.as_ref()).map_err(|why| RunError::Study {
             name: spec.name().to_string(),
             why,
         })?;
+        // What the design's own warnings say is said once, at the top.
+        output.warnings.retain(|w| !design.contains(w));
         studies.push(StudyRecord {
             name: spec.name().to_string(),
             kind: spec.kind().to_string(),
@@ -147,22 +153,26 @@ pub fn run(
         scenario: scenario.path.display().to_string(),
         design: DesignSpec::of(&scenario.design),
         rail_offset: scenario.design.rail_offset(),
-        warnings: design_warnings(&scenario.design),
+        warnings: design,
         studies,
     };
     let report = report_md(scenario, &summary);
     let report_path = staging.dir().join("report.md");
-    std::fs::write(&report_path, report).map_err(|source| IoError {
+    std::fs::write(&report_path, report).map_err(|error| IoError {
         path: report_path,
-        source,
+        error,
     })?;
     write_json(&staging.dir().join("summary.json"), &summary)?;
-    staging.commit()?;
+    let committed = staging.commit()?;
+    for w in &committed.warnings {
+        on_event(Event::Warning(w));
+    }
     Ok(summary)
 }
 
-/// What is degenerate about the design itself.
-fn design_warnings(d: &crate::kinematics::design::Design) -> Vec<String> {
+/// What is degenerate about the design itself (the `indices` command says
+/// the same); a study does not repeat these.
+pub fn design_warnings(d: &crate::kinematics::design::Design) -> Vec<String> {
     if d.stroke().is_none() && crate::kinematics::workspace::polygon(d).is_empty() {
         vec![format!(
             "the design's workspace is empty: with r = {} m, l = {} m and rail offset {} m no point is reachable at any orientation",

@@ -655,9 +655,9 @@ fn run(ctx: &Ctx, common: &Common, spec: &PaperClaims) -> Result<StudyOutput, St
         );
     }
     let md_name = format!("{name}.md");
-    std::fs::write(ctx.dir.join(&md_name), &md).map_err(|source| crate::app::output::IoError {
+    std::fs::write(ctx.dir.join(&md_name), &md).map_err(|error| crate::app::output::IoError {
         path: ctx.dir.join(&md_name),
-        source,
+        error,
     })?;
     let count = |r: &str, v: Verdict| all.iter().filter(|c| c.reading == r && c.verdict == v).count();
     let summary = format!(
