@@ -8,11 +8,12 @@ use isoloci::analysis::grid::Matrix;
 use isoloci::analysis::maps::{Search, global_indices};
 use isoloci::app::eval::{Load, evaluate};
 use isoloci::app::format::{AssemblyDef, IndicesDef, MatrixKey, Mode, ser};
-use isoloci::app::keys::{ANGLE_LIMIT, COORDINATE_LIMIT, MAX_RESOLUTION, WRENCH_LIMIT};
+use isoloci::app::keys::{self, MAX_RESOLUTION};
 use isoloci::app::progress::Bar;
-use isoloci::app::run::{Event, RunError, RunOptions, default_out_dir};
-use isoloci::app::scenario::{Scenario, load_design};
+use isoloci::app::run::{Event, RunError, RunOptions, default_out_dir, design_warnings};
+use isoloci::app::scenario::{Scenario, ScenarioError, load_design};
 use isoloci::app::text;
+use isoloci::kinematics::error::number;
 use isoloci::kinematics::workspace::exact_area;
 use isoloci::parallel::{MAX_THREADS, Parallelism};
 use isoloci::{Pose, WorkingMode};
@@ -41,7 +42,7 @@ enum Command {
         #[arg(long, value_parser = pose, allow_hyphen_values = true)]
         pose: [f64; 3],
         /// Working mode 1..8.
-        #[arg(long, value_parser = mode)]
+        #[arg(long, value_parser = mode, allow_hyphen_values = true)]
         mode: WorkingMode,
         /// Actuator stiffness K or K1,K2,K3 (N/m), for the compliance.
         #[arg(long, value_parser = stiffness, allow_hyphen_values = true)]
@@ -71,20 +72,20 @@ enum Command {
         /// TOML file with a [design] table.
         #[arg(long)]
         design: PathBuf,
-        /// Matrix: A (Abar), B or K (Kbar).
+        /// Matrix: A (Abar), B or K (Kbar), as a scenario's `matrix`.
         #[arg(long, value_parser = matrix)]
         matrix: Matrix,
         /// Working mode 1..8.
-        #[arg(long, value_parser = mode)]
+        #[arg(long, value_parser = mode, allow_hyphen_values = true)]
         mode: WorkingMode,
         /// Cells per side of the grid.
-        #[arg(long, default_value_t = 101, value_parser = clap::value_parser!(u32).range(2..=MAX_RESOLUTION as i64))]
+        #[arg(long, default_value_t = 101, allow_hyphen_values = true, value_parser = clap::value_parser!(u32).range(2..=MAX_RESOLUTION as i64))]
         resolution: u32,
         /// Also compute at twice the resolution and report the change.
         #[arg(long)]
         convergence: bool,
         /// Worker threads, 1..256 (default: all cores; results are the same).
-        #[arg(long, value_parser = clap::value_parser!(u16).range(1..=MAX_THREADS as i64))]
+        #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(u16).range(1..=MAX_THREADS as i64))]
         threads: Option<u16>,
         /// Print JSON instead of text.
         #[arg(long)]
@@ -107,7 +108,7 @@ enum Command {
         quiet: bool,
         /// Worker threads for maps, sweeps and probes, 1..256 (default: all
         /// cores; results are the same whatever the number).
-        #[arg(long, value_parser = clap::value_parser!(u16).range(1..=MAX_THREADS as i64))]
+        #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(u16).range(1..=MAX_THREADS as i64))]
         threads: Option<u16>,
     },
 }
@@ -128,65 +129,57 @@ fn triple(s: &str) -> Result<[f64; 3], String> {
     Ok(out)
 }
 
-/// A pose X,Y,THETA within the stated ranges.
+/// A pose X,Y,THETA: the rule of a scenario's poses.
 fn pose(s: &str) -> Result<[f64; 3], String> {
     let p = triple(s)?;
-    if p[0].abs() <= COORDINATE_LIMIT && p[1].abs() <= COORDINATE_LIMIT && p[2].abs() <= ANGLE_LIMIT {
-        Ok(p)
-    } else {
-        Err(format!(
-            "{s:?}: expected |x|, |y| <= {COORDINATE_LIMIT:e} m and |theta| <= {ANGLE_LIMIT:e} rad"
-        ))
-    }
+    keys::check_pose("--pose", None, &p).map_err(|e| e.message)?;
+    Ok(p)
 }
 
-/// Joint coordinates R1,R2,R3 within the stated range.
+/// Joint coordinates R1,R2,R3: the rule of a scenario's `rho`.
 fn joints(s: &str) -> Result<[f64; 3], String> {
     let q = triple(s)?;
-    if q.iter().all(|v| v.abs() <= COORDINATE_LIMIT) {
-        Ok(q)
-    } else {
-        Err(format!(
-            "{s:?}: expected joint coordinates within ±{COORDINATE_LIMIT:e} m"
-        ))
-    }
+    keys::check_joints("--rho", None, &q).map_err(|e| e.message)?;
+    Ok(q)
 }
 
-/// A wrench FX,FY,MZ within the stated range.
+/// A wrench FX,FY,MZ: the rule of a scenario's `wrench`.
 fn wrench(s: &str) -> Result<[f64; 3], String> {
     let w = triple(s)?;
-    if w.iter().all(|v| v.abs() <= WRENCH_LIMIT) {
-        Ok(w)
-    } else {
-        Err(format!(
-            "{s:?}: expected each component within ±{WRENCH_LIMIT:e} (N, N, N·m)"
-        ))
-    }
+    keys::check_wrench("--wrench", &w).map_err(|e| e.message)?;
+    Ok(w)
 }
 
+/// A stiffness K or K1,K2,K3: the rule of a scenario's `k`.
 fn stiffness(s: &str) -> Result<[f64; 3], String> {
     let k = if s.contains(',') {
-        triple(s)?
+        let parts = s.split(',').count();
+        if parts != 3 {
+            return Err(format!(
+                "expected one stiffness or three (K or K1,K2,K3, in N/m), got {parts} values in {s:?}"
+            ));
+        }
+        keys::Stiffness::Three(triple(s)?)
     } else {
-        let v: f64 = s
-            .parse()
-            .map_err(|_| format!("expected a stiffness K or K1,K2,K3 in N/m, got {s:?}"))?;
-        [v; 3]
+        keys::Stiffness::One(
+            s.trim()
+                .parse()
+                .map_err(|_| format!("expected one stiffness or three (K or K1,K2,K3, in N/m), got {s:?}"))?,
+        )
     };
-    let (lo, hi) = isoloci::sim::LIMITS.k;
-    if k.iter().all(|v| v.is_finite() && *v >= lo && *v <= hi) {
-        Ok(k)
-    } else {
-        Err(format!("stiffnesses must lie in [{lo:e}, {hi:e}] N/m, got {s:?}"))
-    }
+    k.check().map_err(|e| e.message)?;
+    Ok(k.values())
 }
 
+/// A matrix as a scenario's `matrix` names it.
 fn matrix(s: &str) -> Result<Matrix, String> {
     match s {
-        "A" | "Abar" => Ok(Matrix::A),
+        "A" => Ok(Matrix::A),
         "B" => Ok(Matrix::B),
-        "K" | "Kbar" => Ok(Matrix::K),
-        _ => Err(format!("expected a matrix A, B or K, got {s:?}")),
+        "K" => Ok(Matrix::K),
+        _ => Err(format!(
+            "expected A, B or K (the scenario key matrix's spelling: A for Abar, K for Kbar), got {s:?}"
+        )),
     }
 }
 
@@ -335,6 +328,24 @@ fn indices(
     as_json: bool,
 ) -> Result<(), Failure> {
     let d = load_design(design).map_err(input)?;
+    if let Some([lo, hi]) = d.stroke() {
+        return Err(input(ScenarioError::new(
+            design,
+            Some("design.stroke".into()),
+            format!(
+                "[{}, {}] m: the global indices assume infinite rails (expected no stroke; a stroke makes the reachable orientations depend on the working mode, not supported yet)",
+                number(lo),
+                number(hi)
+            ),
+        )));
+    }
+    if convergence && 2 * n > MAX_RESOLUTION {
+        return Err(Failure::Input(anyhow!(
+            "--resolution {n} with --convergence: the check computes a {0} × {0} grid (expected --resolution at most {1}, so that it stays within {MAX_RESOLUTION} × {MAX_RESOLUTION} cells)",
+            2 * n,
+            MAX_RESOLUTION / 2
+        )));
+    }
     let search = Search::default();
     let par = pool(threads)?;
     let at = |n: usize| {
@@ -344,6 +355,16 @@ fn indices(
     let first = at(n)?;
     let second = if convergence { Some(at(2 * n)?) } else { None };
     let s_exact = exact_area(&d);
+    // A degenerate result is a warning on stderr, as `run` says it.
+    let mut warnings = design_warnings(&d);
+    if warnings.is_empty() && !first.kappa_mean.is_finite() {
+        warnings.push(format!(
+            "no cell of the {n} × {n} grid is reachable in {mode}: the mean of kappa* is undefined (NaN; null in JSON)"
+        ));
+    }
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
     if as_json {
         json(&serde_json::json!({
             "matrix": MatrixKey(matrix), "mode": Mode(mode), "S_exact": s_exact,

@@ -272,7 +272,7 @@ fn scenario_cases() -> Vec<(&'static str, String, Vec<&'static str>)> {
         (
             "map too costly",
             map("resolution = 4001\nsamples = 100000\n"),
-            vec!["study[1].resolution", "orientations"],
+            vec!["study[1].samples", "orientations"],
         ),
         (
             "box huge",
@@ -331,7 +331,7 @@ fn scenario_cases() -> Vec<(&'static str, String, Vec<&'static str>)> {
         (
             "omega 0",
             probe("k = 1e4\nsim = { omega = 0.0 }\n"),
-            vec!["study[1].sim", "omega = 0"],
+            vec!["study[1].sim.omega: 0 (expected"],
         ),
         (
             "max_steps huge",
@@ -341,12 +341,12 @@ fn scenario_cases() -> Vec<(&'static str, String, Vec<&'static str>)> {
         (
             "tolerance tiny",
             probe("k = 1e4\nsim = { tolerance = 1e-300 }\n"),
-            vec!["study[1].sim", "tolerance = 1e-300"],
+            vec!["study[1].sim.tolerance: 1e-300 (expected"],
         ),
         (
             "dt 0",
             probe("k = 1e4\nsim = { dt = 0.0 }\n"),
-            vec!["study[1].sim", "dt = 0"],
+            vec!["study[1].sim.dt: 0 (expected"],
         ),
         (
             "unknown sim key",
@@ -361,14 +361,18 @@ fn scenario_cases() -> Vec<(&'static str, String, Vec<&'static str>)> {
         (
             "ramp_time 0",
             traj("sim = { ramp_time = 0.0 }\n"),
-            vec!["study[1].sim", "ramp_time = 0"],
+            vec!["study[1].sim.ramp_time: 0 (expected"],
         ),
         ("speed tiny", traj("speed = 1e-12\n"), vec!["study[1].speed"]),
-        ("too many steps", traj("speed = 1e-8\n"), vec!["steps"]),
+        (
+            "too many steps",
+            traj("speed = 1e-8\n"),
+            vec!["study[1].speed", "steps", "solver units"],
+        ),
         (
             "record_every 0",
             traj("sim = { record_every = 0 }\n"),
-            vec!["study[1].sim", "record_every = 0"],
+            vec!["study[1].sim.record_every: 0 (expected"],
         ),
         (
             "two paths",
@@ -402,6 +406,129 @@ fn scenario_cases() -> Vec<(&'static str, String, Vec<&'static str>)> {
             "sim_map resolution",
             format!("{DESIGN}[[study]]\nname = \"s\"\nkind = \"sim_map\"\nmode = 1\nk = 1e4\nresolution = 500\n"),
             vec!["study[1].resolution", "one probe per cell"],
+        ),
+        // The simulation work counts the solver's work per step, for probes
+        // and trajectories alike, and names the key that made it large.
+        (
+            "sim_map solver too costly",
+            format!(
+                "{DESIGN}[[study]]\nname = \"s\"\nkind = \"sim_map\"\nmode = 1\nk = 1e4\nresolution = 25\nsim = {{ pgs_iterations = 1024 }}\n"
+            ),
+            vec!["study[1].sim.pgs_iterations", "solver units", "4e9"],
+        ),
+        (
+            "sim_map too many probes",
+            format!("{DESIGN}[[study]]\nname = \"s\"\nkind = \"sim_map\"\nmode = 1\nk = 1e4\nresolution = 60\n"),
+            vec!["study[1].resolution", "3600 probes", "solver units"],
+        ),
+        (
+            "trajectory solver too costly",
+            traj("sim = { substeps = 64, pgs_iterations = 1024, hold = 1000.0 }\n"),
+            vec!["study[1].sim.hold", "solver units", "4e9"],
+        ),
+        (
+            "trajectory rows",
+            traj("sim = { hold = 2000.0 }\n"),
+            vec!["study[1].sim.record_every", "1000000 recorded rows"],
+        ),
+        // check refuses what run would fail on.
+        (
+            "calm_steps above max_steps",
+            probe("k = 1e4\nsim = { calm_steps = 1000, max_steps = 10 }\n"),
+            vec!["study[1].sim.calm_steps", "at most max_steps = 10"],
+        ),
+        (
+            "tolerance below the rounding floor",
+            probe("k = 1e4\nsim = { tolerance = 1e-12 }\n"),
+            vec!["study[1].sim.tolerance", "eps/amplitude = 2.2e-10"],
+        ),
+        (
+            "slider mass",
+            traj("sim = { slider_mass = 0.0 }\n"),
+            vec!["study[1].sim.slider_mass: 0 (expected a value in [1e-12, 1e6] kg)"],
+        ),
+        (
+            "start unreachable",
+            approach("start = [5.0, 5.0, 0.0]\n"),
+            vec!["study[1].start", "[5, 5, 0] is not reachable in WM1"],
+        ),
+        (
+            "start singular",
+            approach("start = [0.0, 2.0, 0.0]\n"),
+            vec!["study[1].start", "not above kappa_min"],
+        ),
+        (
+            "direction huge",
+            approach("direction = [1e300, 1e300]\n"),
+            vec!["study[1].direction", "[1e300, 1e300]", "<= 1e6"],
+        ),
+        (
+            "direction tiny",
+            approach("direction = [1e-200, 0.0]\n"),
+            vec!["study[1].direction", "[1e-200, 0]", ">= 1e-6"],
+        ),
+        (
+            "one waypoint",
+            format!(
+                "{DESIGN}[[study]]\nname = \"t\"\nkind = \"sim_trajectory\"\nmode = 1\nwaypoints = [[0.0, 0.0, 0.0]]\n"
+            ),
+            vec!["study[1].waypoints", "1 entry", "at least 2 poses"],
+        ),
+        (
+            "theta_deg huge",
+            format!(
+                "{DESIGN}[[study]]\nname = \"f\"\nkind = \"fixed_orientation_map\"\nmatrix = \"A\"\nmode = 1\ntheta_deg = 6e7\n"
+            ),
+            vec!["s.toml:10:", "study[1].theta_deg: 60000000", "5.7e7"],
+        ),
+        // Names: `report` for any kind, case, and names checked first.
+        (
+            "study named report without a report file",
+            format!("{DESIGN}[[study]]\nname = \"report\"\nkind = \"workspace\"\n"),
+            vec!["s.toml:6:", "study[1].name", "report.md"],
+        ),
+        (
+            "study named Summary",
+            format!("{DESIGN}[[study]]\nname = \"Summary\"\nkind = \"isotropy\"\n"),
+            vec!["study[1].name", "summary.json"],
+        ),
+        (
+            "names differing in case",
+            format!(
+                "{DESIGN}[[study]]\nname = \"A\"\nkind = \"isotropy\"\n[[study]]\nname = \"a\"\nkind = \"isotropy\"\n"
+            ),
+            vec!["s.toml:9:", "study[2].name", "whatever their case"],
+        ),
+        (
+            "files differing in case",
+            format!(
+                "{DESIGN}[[study]]\nname = \"a\"\nkind = \"kappa_map_panels\"\nmatrix = \"K\"\nresolution = 5\n[[study]]\nname = \"A_WM1\"\nkind = \"kappa_map\"\nmatrix = \"K\"\nmode = 1\nresolution = 5\n"
+            ),
+            vec!["study[2].name", "A_WM1.csv", "whatever the case"],
+        ),
+        (
+            "a bad name before a later bad key",
+            format!(
+                "{DESIGN}[[study]]\nname = \"a b\"\nkind = \"isotropy\"\n[[study]]\nname = \"m\"\nkind = \"kappa_map\"\nmatrix = \"K\"\nmode = 1\nresolution = 1\n"
+            ),
+            vec!["s.toml:6:", "study[1].name"],
+        ),
+        (
+            "convergence grid",
+            format!(
+                "{DESIGN}[[study]]\nname = \"g\"\nkind = \"global_indices\"\nmatrix = \"K\"\nmode = 1\nresolution = 2001\nconvergence = true\n"
+            ),
+            vec!["study[1].resolution", "4002 × 4002"],
+        ),
+        (
+            "claims grid",
+            format!("{DESIGN}[[study]]\nname = \"c\"\nkind = \"paper_claims\"\nresolution = 2001\n"),
+            vec!["study[1].resolution", "4002 × 4002"],
+        ),
+        (
+            "map samples too costly",
+            map("resolution = 1001\nsamples = 2000\n"),
+            vec!["study[1].samples", "orientations", "1.5e9"],
         ),
     ]
 }
@@ -922,3 +1049,69 @@ fn leftovers_of_killed_runs_are_removed_by_the_next_run_whatever_their_stage() {
     assert!(leftovers(d, ".out.").is_empty(), "{:?}", leftovers(d, ".out."));
 }
 
+#[test]
+fn results_drawn_from_nothing_are_warnings_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let empty = "[design]\nr = 1.0\nl = 0.01\nR = 20.0\n";
+    // An empty workspace: said once, at the top, not again by the workspace
+    // study; the claims have nothing to be judged on; no walk has a start.
+    std::fs::write(
+        d.join("e.toml"),
+        format!(
+            "{empty}[[study]]\nname = \"w\"\nkind = \"workspace\"\n[[study]]\nname = \"c\"\nkind = \"paper_claims\"\nresolution = 5\nR_over_r = [19.0, 20.0, 1.0]\n[[study]]\nname = \"a\"\nkind = \"singularity_approach\"\nmode = 1\nk = 1e4\n"
+        ),
+    )
+    .unwrap();
+    let err = expect(d, &["run", "e.toml", "--out", "out", "-q"], 0, &["warning:"]);
+    assert_eq!(err.matches("workspace is empty").count(), 1, "{err}");
+    assert!(
+        err.contains("warning: study \"c\": R read as the circumradius:") && err.contains("no reachable point"),
+        "{err}"
+    );
+    assert!(err.contains("warning: study \"a\": no reachable pose in WM1"), "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("out/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["warnings"].as_array().unwrap().len(), 1, "{summary}");
+    assert!(summary["studies"][0]["warnings"].as_array().unwrap().is_empty());
+    let claims: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("out/c.json")).unwrap()).unwrap();
+    let claims = claims.as_array().unwrap();
+    assert_eq!(claims.len(), 24);
+    for c in claims {
+        assert_eq!(c["verdict"], "inconclusive", "{c}");
+    }
+    // Loci in a box that misses the workspace; trajectories that do not
+    // move: a mechanism too soft and heavy to follow, a path of no length,
+    // a step longer than the path.
+    let traj = |name: &str, extra: &str| {
+        format!(
+            "[[study]]\nname = \"{name}\"\nkind = \"sim_trajectory\"\nmode = 1\nsegment = {{ from = [0.0, 0.0, 0.0], to = [{}, 0.0, 0.0] }}\n{extra}\n",
+            if name == "still" { "0.0" } else { "0.1" }
+        )
+    };
+    std::fs::write(
+        d.join("n.toml"),
+        format!(
+            "{DESIGN}[[study]]\nname = \"l\"\nkind = \"singularity_loci\"\ntheta = 0.0\nresolution = 11\nbox = [30.0, 31.0, 30.0, 31.0]\n{}{}{}{}",
+            traj("soft", "k = 1e-3\nsim = { slider_mass = 1e6, link_mass = 1e6, platform_mass = 1e6 }"),
+            traj("still", ""),
+            traj("coarse", "sim = { dt = 10.0 }"),
+            traj("fine", ""),
+        ),
+    )
+    .unwrap();
+    let err = expect(d, &["run", "n.toml", "--out", "out2", "-q"], 0, &[]);
+    for (study, says) in [
+        ("l", "WM1 (-,-,-): no reachable cell in the box [30, 31] × [30, 31] m"),
+        ("soft", "the mechanism did not follow the path"),
+        ("still", "the path has zero length"),
+        ("coarse", "only 1 step(s) of dt = 10 s"),
+    ] {
+        assert!(
+            err.contains(&format!("warning: study \"{study}\": {says}")),
+            "{study}: {err}"
+        );
+    }
+    assert!(!err.contains("study \"fine\""), "{err}");
+}

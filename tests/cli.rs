@@ -404,3 +404,116 @@ fn a_path_out_of_the_workspace_is_refused_by_check_and_run_once_clearly() {
     assert_eq!(check.status.code(), Some(2));
     assert_eq!(String::from_utf8_lossy(&check.stderr), err);
 }
+
+#[test]
+fn command_line_values_take_the_scenario_rules_and_spellings() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "d.toml", DESIGN);
+    let f = f.to_str().unwrap();
+    let indices = |extra: &[&'static str]| -> Vec<String> {
+        let mut v: Vec<String> = ["indices", "--design", f, "--mode", "1"].map(String::from).to_vec();
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    // One spelling of a matrix, the scenario's.
+    for m in ["Kbar", "Abar", "k"] {
+        let args = indices(&["--matrix", m]);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        rejects(
+            &args,
+            &["--matrix", "expected A, B or K (the scenario key matrix's spelling"],
+        );
+    }
+    // The rules and messages of the scenario keys rho, wrench and k.
+    rejects(
+        &["dk", "--design", f, "--rho", "1e300,0,0"],
+        &["--rho", "[1e300, 0, 0] (expected joint coordinates within ±1e7 m)"],
+    );
+    rejects(
+        &[
+            "eval",
+            "--design",
+            f,
+            "--pose",
+            "0,0,0",
+            "--mode",
+            "1",
+            "--wrench",
+            "1e300,0,0",
+        ],
+        &["--wrench", "(expected [F_x, F_y, M_z] in N, N, N·m, each within ±1e12)"],
+    );
+    rejects(
+        &["eval", "--design", f, "--pose", "0,0,0", "--mode", "1", "--k", "1,2"],
+        &["--k", "one stiffness or three"],
+    );
+    // A negative number is a value out of range, not an unknown flag.
+    for (arg, v, says) in [
+        ("--mode", "-1", "1..8"),
+        ("--resolution", "-3", "2..=4001"),
+        ("--threads", "-1", "1..=256"),
+    ] {
+        let args = indices(&["--matrix", "K", arg, v]);
+        let mut args: Vec<&str> = args.iter().map(String::as_str).collect();
+        if arg == "--mode" {
+            // indices() gave a mode already; this one replaces it.
+            args.drain(3..5);
+        }
+        rejects(&args, &[arg, v, says]);
+    }
+    // The convergence check computes at twice the resolution.
+    let args = indices(&["--matrix", "K", "--convergence", "--resolution", "2001"]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    rejects(&args, &["--resolution 2001 with --convergence", "at most 2000"]);
+}
+
+#[test]
+fn indices_says_what_is_degenerate_and_names_design_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    // No point is reachable: the mean is undefined, and said on stderr.
+    let empty = write(dir.path(), "e.toml", "[design]\nr = 1.0\nl = 0.01\nR = 20.0\n");
+    let out = isoloci()
+        .args([
+            "indices",
+            "--design",
+            empty.to_str().unwrap(),
+            "--matrix",
+            "K",
+            "--mode",
+            "1",
+        ])
+        .args(["--resolution", "5"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert_eq!(err.matches("warning:").count(), 1, "{err}");
+    assert!(err.contains("warning: the design's workspace is empty"), "{err}");
+    // A stroke is refused as design.stroke, its value written as in the file.
+    let stroke = write(dir.path(), "s.toml", &format!("{DESIGN}stroke = [-3.0, 3.0]\n"));
+    rejects(
+        &[
+            "indices",
+            "--design",
+            stroke.to_str().unwrap(),
+            "--matrix",
+            "K",
+            "--mode",
+            "1",
+        ],
+        &["s.toml: design.stroke: [-3, 3] m", "infinite rails"],
+    );
+    let out = isoloci()
+        .args([
+            "indices",
+            "--design",
+            stroke.to_str().unwrap(),
+            "--matrix",
+            "K",
+            "--mode",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("Some("));
+}

@@ -1,10 +1,11 @@
 //! Random scenario files, valid and invalid, bounded in cost (tiny grids,
 //! few poses, short runs): `check` never panics, and every file it accepts
-//! runs to completion, or fails for a reason that is not an input error
-//! (such as a walk towards a singularity that cannot be built). A failure
-//! prints the file.
+//! runs to completion: what `run` would fail on for a reason the input
+//! decides (a walk towards a singularity that cannot be built), `check`
+//! refuses. A failure prints the file.
 
-use isoloci::app::run::{RunError, RunOptions, run};
+use isoloci::app::keys::Range;
+use isoloci::app::run::{RunOptions, run};
 use isoloci::app::scenario::Scenario;
 use isoloci::parallel::Parallelism;
 use proptest::prelude::*;
@@ -90,12 +91,6 @@ fn scenario() -> impl Strategy<Value = String> {
     })
 }
 
-/// Failures of a run that are not input errors.
-fn runtime_reason(e: &RunError) -> bool {
-    let m = e.to_string();
-    m.contains("could not be built") || m.contains("no reachable pose found")
-}
-
 proptest! {
     #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
 
@@ -112,8 +107,53 @@ proptest! {
             let out = dir.path().join("out");
             match run(&s, &out, &options, |_| {}) {
                 Ok(summary) => prop_assert_eq!(summary.studies.len(), s.studies.len()),
-                Err(e) => prop_assert!(runtime_reason(&e), "check accepted, run refused:\n{}\n{}", text, e),
+                Err(e) => prop_assert!(false, "check accepted, run failed:\n{}\n{}", text, e),
             }
         }
     }
+}
+
+proptest! {
+    #[test]
+    fn a_range_never_goes_past_its_stop_and_ends_on_it(
+        start in 1e-3..10.0f64,
+        span in 0.0..100.0f64,
+        steps in 1u32..2000,
+        jitter in -1e-4..1e-4f64,
+    ) {
+        // Steps that land on stop give or take rounding and a little more
+        // (0.333334 for 1/3), as people write them.
+        let stop = start + span;
+        let step = (span / steps as f64) * (1.0 + jitter) + 1e-9;
+        let range = Range::Steps([start, stop, step]);
+        prop_assume!(range.check("R_over_r").is_ok());
+        let v = range.values();
+        prop_assert_eq!(v[0], start);
+        prop_assert!(v.windows(2).all(|w| w[0] < w[1]), "{:?}", v);
+        prop_assert!(v.iter().all(|&x| x <= stop), "past stop {}: {:?}", stop, &v[v.len().saturating_sub(3)..]);
+        // The last is stop when the steps land within step/1000 of it.
+        let k = ((stop - start) / step).round();
+        if (start + k * step - stop).abs() <= step / 1000.0 {
+            prop_assert_eq!(*v.last().unwrap(), stop);
+        }
+    }
+}
+
+#[test]
+fn ranges_people_write_end_on_their_stop() {
+    for ([a, b, h], n) in [
+        ([1.0, 2.0, 0.333334], 4),
+        ([1.0, 2.0, 0.33333334], 4),
+        ([0.25, 4.0, 0.05], 76),
+        ([0.5, 4.0, 0.5], 8),
+    ] {
+        let v = Range::Steps([a, b, h]).values();
+        assert_eq!(v.len(), n, "{v:?}");
+        assert_eq!(*v.last().unwrap(), b, "{v:?}");
+    }
+    // The point past stop is not made, so a range up to the largest ratio
+    // stays within it.
+    let v = Range::Steps([0.001, 1e6, 100.0]).values();
+    assert_eq!(*v.last().unwrap(), 1e6);
+    assert!(v.iter().all(|&x| x <= 1e6));
 }

@@ -173,10 +173,36 @@ fn bad_sim_keys_are_refused_naming_them() {
     );
     check(
         "kind = \"sim_trajectory\"\nmode = 1\nwaypoints = [[0.0, 0.0, 0.0]]\n",
-        &["study[1].waypoints", "at least two"],
+        &["study[1].waypoints", "1 entry", "at least 2 poses"],
     );
     check(
         "kind = \"sim_trajectory\"\nmode = 1\ncircle = { centre = [0.0, 0.0], radius = 0.0 }\n",
         &["study[1].circle", "radius"],
     );
+}
+
+#[test]
+fn a_probe_that_runs_out_of_steps_says_not_converged_in_the_csv_and_the_json() {
+    // Settles take 19 to 44 steps at the defaults: 5 are too few.
+    let text = format!(
+        "{DESIGN}
+[[study]]
+name = \"p\"
+kind = \"sim_probe\"
+poses = [[0.2, 0.1, 0.3]]
+mode = 1
+k = 1.0e4
+sim = {{ max_steps = 5 }}
+"
+    );
+    let (_tmp, out) = common::run_scenario(&text, 1);
+    let csv = std::fs::read_to_string(out.join("p.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| row[header.iter().position(|h| *h == name).unwrap()];
+    assert_eq!(col("status"), "not_converged", "{csv}");
+    assert_eq!(col("converged"), "false", "{csv}");
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("p.json")).unwrap()).unwrap();
+    assert_eq!(json[0]["probe"]["status"], "not_converged", "{json}");
 }

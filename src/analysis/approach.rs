@@ -83,7 +83,7 @@ pub struct Approach {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ApproachError {
     /// The start pose cannot be assembled in the mode.
-    #[error("start pose ({x}, {y}, {theta}) is not reachable in {mode}", x = pose.x, y = pose.y, theta = pose.theta)]
+    #[error("start pose ({x}, {y}, {theta}) is not reachable in {mode}", x = number(pose.x), y = number(pose.y), theta = number(pose.theta))]
     Unreachable {
         /// The start.
         pose: Pose,
@@ -122,6 +122,30 @@ pub fn check_walk(kappa_min: f64, per_decade: usize) -> Result<(), String> {
         ));
     }
     Ok(())
+}
+
+/// Largest |component| of a walk direction `[dx, dy]` (it need not be a
+/// unit vector, only point somewhere).
+pub const DIRECTION_LIMIT: f64 = 1e6;
+
+/// Smallest length of a walk direction.
+pub const DIRECTION_MIN: f64 = 1e-6;
+
+/// Checks a walk direction `[dx, dy]`: finite, each |component| at most
+/// [`DIRECTION_LIMIT`], of length at least [`DIRECTION_MIN`] (computed
+/// with `hypot`, which neither overflows nor underflows). Returns it
+/// normalised. The scenario's `direction` and the walk take this one rule.
+pub fn check_direction([dx, dy]: [f64; 2]) -> Result<V2, String> {
+    let n = dx.hypot(dy);
+    if dx.is_finite() && dy.is_finite() && dx.abs().max(dy.abs()) <= DIRECTION_LIMIT && n >= DIRECTION_MIN {
+        Ok(V2::new(dx / n, dy / n))
+    } else {
+        Err(format!(
+            "[{}, {}] (expected [dx, dy] with each |component| <= {DIRECTION_LIMIT:e} and length >= {DIRECTION_MIN:e}; it need not be a unit vector)",
+            number(dx),
+            number(dy)
+        ))
+    }
 }
 
 /// Smallest |m_i|/l at the parallel crossing for it to count as clear of
@@ -222,14 +246,8 @@ fn parallel_line(
     direction: Option<[f64; 2]>,
 ) -> Result<(V2, f64), ApproachError> {
     let reach = design.scale();
-    if let Some([dx, dy]) = direction {
-        let n = (dx * dx + dy * dy).sqrt();
-        if !(n.is_finite() && n > 0.0) {
-            return Err(ApproachError::Invalid(format!(
-                "direction [{dx}, {dy}]: expected a non-zero vector"
-            )));
-        }
-        let dir = V2::new(dx / n, dy / n);
+    if let Some(d) = direction {
+        let dir = check_direction(d).map_err(|m| ApproachError::Invalid(format!("direction {m}")))?;
         let t = parallel_crossing(design, mode, start, dir, 2.0 * reach).ok_or_else(|| {
             ApproachError::NotFound(format!(
                 "no parallel singularity along [{:.4}, {:.4}] from the start before the line leaves the workspace",
@@ -522,5 +540,25 @@ mod tests {
         assert!(approach(&d, wm1, o, Target::Serial { leg: 3 }, None, 1e-3, 2).is_err());
         assert!(approach(&d, wm1, Pose::new(9.0, 9.0, 0.0), Target::Parallel, None, 1e-3, 2).is_err());
         assert!(approach(&d, wm1, o, Target::Parallel, Some([0.0, 0.0]), 1e-3, 2).is_err());
+    }
+
+    #[test]
+    fn a_direction_is_checked_and_normalised_without_overflow() {
+        // hypot: no overflow to infinity, no underflow to zero.
+        let v = check_direction([1e6, 1e6]).unwrap();
+        assert!((v.x - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-15 && (v.y - v.x).abs() < 1e-15);
+        let v = check_direction([1e-6, 0.0]).unwrap();
+        assert_eq!((v.x, v.y), (1.0, 0.0));
+        for bad in [[1e300, 1e300], [1e-200, 0.0], [0.0, 0.0], [f64::NAN, 1.0], [2e6, 0.0]] {
+            let e = check_direction(bad).unwrap_err();
+            assert!(e.contains("(expected [dx, dy]") && !e.contains("00000000000"), "{e}");
+        }
+        // The walk takes the same rule.
+        let d = paper();
+        let wm1 = WorkingMode::new(1).unwrap();
+        let o = Pose::new(0.0, 0.0, 0.0);
+        assert!(approach(&d, wm1, o, Target::Parallel, Some([1e-200, 0.0]), 1e-3, 2).is_err());
+        let a = approach(&d, wm1, o, Target::Parallel, Some([3e5, -4e5]), 1e-3, 2).unwrap();
+        assert!((a.direction[0] - 0.6).abs() < 1e-15 && (a.direction[1] + 0.8).abs() < 1e-15);
     }
 }

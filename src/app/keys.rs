@@ -6,7 +6,7 @@
 use crate::app::format::TopologyKey;
 use crate::kinematics::design::Design;
 use crate::kinematics::error::number;
-use crate::sim::{ProbeMasses, ProbeSettings, SimError, SimSettings};
+use crate::sim::{MAX_SIM_WORK, ProbeMasses, ProbeSettings, SUBSTEP_WORK, SimError, SimSettings};
 use serde::Deserialize;
 
 /// A key of a study (relative to its table, such as `resolution` or
@@ -45,6 +45,10 @@ pub const COORDINATE_LIMIT: f64 = 1e7;
 /// Largest |angle| (rad) of a pose or a path.
 pub const ANGLE_LIMIT: f64 = 1e6;
 
+/// Largest |theta_deg| (degrees): [`ANGLE_LIMIT`] in degrees, rounded down
+/// to 5.7e7.
+pub const ANGLE_LIMIT_DEG: f64 = 5.7e7;
+
 /// Largest |component| of a wrench (N, N·m).
 pub const WRENCH_LIMIT: f64 = 1e12;
 
@@ -56,13 +60,25 @@ pub const MAX_RESOLUTION: usize = 4001;
 pub const BOX_REACH: f64 = 10.0;
 
 /// Most orientation samples one study may evaluate over its maps: cells ×
-/// samples per interval, summed over the maps (about a quarter of an hour
-/// of one core; `docs/scenarios.md`, "Limits").
-pub const MAX_MAP_SAMPLES: f64 = 1e10;
+/// samples per interval, summed over the maps; about a quarter of an hour
+/// of one core (`docs/scenarios.md`, "Limits"). Measured with the release
+/// binary, one thread, 2026-12-16: `isoloci indices --design
+/// scenarios/paper.toml --matrix K --mode 1 --resolution 1001 --threads 1`
+/// counts 1001² × 48 = 4.8e7 samples and takes 31.0 s of user time (32.4 s
+/// for Abar in WM2), 1.5e6 samples per second; so 1.5e9 samples are 16 to
+/// 17 minutes (the reviewers measured 2.4e6 per second with more samples
+/// per interval: 10 minutes). Re-measured on a quieter machine: resolution
+/// 501 (1.2e7 samples) in 6.3 s of user time, 1.9e6 samples per second, so
+/// 13 minutes.
+pub const MAX_MAP_SAMPLES: f64 = 1.5e9;
 
-/// Most simulation steps one study may take at its step limits: probes ×
-/// settles × `max_steps`, or the steps of a trajectory.
-pub const MAX_SIM_STEPS: f64 = 1e9;
+/// Most cells of any one grid a study computes, counting the grids at twice
+/// the resolution of `global_indices` with `convergence` and of
+/// `paper_claims`' finer checks: a 4001 × 4001 grid. Measured: a
+/// `kappa_map` at resolution 1001 peaks at 171 MB of resident memory and
+/// writes a 69 MB CSV (about 170 B and 70 B per cell), so the largest grid
+/// needs about 2.7 GB and writes about 1.1 GB.
+pub const MAX_GRID_CELLS: usize = MAX_RESOLUTION * MAX_RESOLUTION;
 
 /// Checks a list's length.
 pub fn check_list(key: &'static str, n: usize, what: &str) -> Result<(), KeyError> {
@@ -75,32 +91,64 @@ pub fn check_list(key: &'static str, n: usize, what: &str) -> Result<(), KeyErro
     }
 }
 
+/// Numbers for a message, `[a, b, c]`, each as [`number`] writes it.
+pub fn numbers(v: &[f64]) -> String {
+    let parts: Vec<String> = v.iter().map(|&x| number(x)).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+/// `entry N ` of a list (0-based `i`), or nothing.
+fn entry(i: Option<usize>) -> String {
+    i.map_or_else(String::new, |i| format!("entry {} ", i + 1))
+}
+
 /// Checks a pose `[x, y, theta]` (entry `i` of `key`, 0-based, when a list).
+/// The command line's `--pose` takes the same rule.
 pub fn check_pose(key: &'static str, i: Option<usize>, p: &[f64; 3]) -> Result<(), KeyError> {
     let ok =
         finite_all(p) && p[0].abs() <= COORDINATE_LIMIT && p[1].abs() <= COORDINATE_LIMIT && p[2].abs() <= ANGLE_LIMIT;
     if ok {
         return Ok(());
     }
-    let which = i.map_or_else(String::new, |i| format!("entry {} ", i + 1));
     Err(KeyError::new(
         key,
         format!(
-            "{which}{p:?} (expected [x, y, theta] with |x|, |y| <= {COORDINATE_LIMIT:e} m and |theta| <= {ANGLE_LIMIT:e} rad)"
+            "{}{} (expected [x, y, theta] with |x|, |y| <= {COORDINATE_LIMIT:e} m and |theta| <= {ANGLE_LIMIT:e} rad)",
+            entry(i),
+            numbers(p)
         ),
     ))
 }
 
-/// Checks a number against an inclusive range, as the error of `key`.
-pub fn check_in(key: &'static str, v: f64, (lo, hi): (f64, f64), unit: &str) -> Result<(), KeyError> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(KeyError::new(
-            key,
-            format!("{} (expected a value in [{lo:e}, {hi:e}]{unit})", number(v)),
-        ))
+/// Checks joint coordinates `[rho_1, rho_2, rho_3]` (entry `i` of `key`,
+/// 0-based, when a list); the command line's `--rho` takes the same rule.
+pub fn check_joints(key: &'static str, i: Option<usize>, q: &[f64; 3]) -> Result<(), KeyError> {
+    if finite_all(q) && q.iter().all(|v| v.abs() <= COORDINATE_LIMIT) {
+        return Ok(());
     }
+    Err(KeyError::new(
+        key,
+        format!(
+            "{}{} (expected joint coordinates within ±{COORDINATE_LIMIT:e} m)",
+            i.map_or_else(String::new, |i| format!("entry {} is ", i + 1)),
+            numbers(q)
+        ),
+    ))
+}
+
+/// Checks a wrench `[F_x, F_y, M_z]`; the command line's `--wrench` takes
+/// the same rule.
+pub fn check_wrench(key: &'static str, w: &[f64; 3]) -> Result<(), KeyError> {
+    if finite_all(w) && w.iter().all(|v| v.abs() <= WRENCH_LIMIT) {
+        return Ok(());
+    }
+    Err(KeyError::new(
+        key,
+        format!(
+            "{} (expected [F_x, F_y, M_z] in N, N, N·m, each within ±{WRENCH_LIMIT:e})",
+            numbers(w)
+        ),
+    ))
 }
 
 /// Which of the shared map keys a kind takes, and their defaults.
@@ -171,31 +219,69 @@ impl MapKeys {
         let n = self.resolution as f64;
         n * n * self.samples.unwrap_or(crate::analysis::maps::Search::default().samples) as f64 * maps
     }
+
+    /// The key that makes the map work large: `samples` when raised above
+    /// its default, else `resolution`.
+    pub fn cost_key(&self) -> &'static str {
+        if self
+            .samples
+            .is_some_and(|s| s > crate::analysis::maps::Search::default().samples)
+        {
+            "samples"
+        } else {
+            "resolution"
+        }
+    }
 }
 
-/// Checks a study's map work against [`MAX_MAP_SAMPLES`].
+/// Checks a study's map work against [`MAX_MAP_SAMPLES`], as the error of
+/// `resolution` (see [`check_map_cost_of`]).
 pub fn check_map_cost(samples: f64) -> Result<(), KeyError> {
+    check_map_cost_of(samples, "resolution")
+}
+
+/// Checks a study's map work against [`MAX_MAP_SAMPLES`], as the error of
+/// `key`, the key that makes it large.
+pub fn check_map_cost_of(samples: f64, key: &'static str) -> Result<(), KeyError> {
     if samples <= MAX_MAP_SAMPLES {
         Ok(())
     } else {
         Err(KeyError::new(
-            "resolution",
+            key,
             format!(
-                "the study would evaluate {samples:.2e} orientations (expected at most {MAX_MAP_SAMPLES:e}: lower resolution or samples, or split the study)"
+                "the study would evaluate {samples:.2e} orientations (expected at most {MAX_MAP_SAMPLES:e}, about a quarter of an hour of one core: lower resolution or samples, or split the study)"
             ),
         ))
     }
 }
 
-/// Checks a study's simulation work against [`MAX_SIM_STEPS`].
-pub fn check_sim_cost(steps: f64, what: &str) -> Result<(), KeyError> {
-    if steps <= MAX_SIM_STEPS {
+/// Checks that a grid of `n` × `n` cells that a study computes (at twice its
+/// resolution, say) stays within [`MAX_GRID_CELLS`], as the error of `key`.
+pub fn check_grid_cells(key: &'static str, n: usize, what: &str) -> Result<(), KeyError> {
+    if n.saturating_mul(n) <= MAX_GRID_CELLS {
         Ok(())
     } else {
         Err(KeyError::new(
-            "sim",
+            key,
             format!(
-                "{what} may take {steps:.2e} simulation steps at the step limit (expected at most {MAX_SIM_STEPS:e}: lower max_steps or the number of probes)"
+                "{what} computes a {n} × {n} grid (expected at most {MAX_RESOLUTION} × {MAX_RESOLUTION} cells, about 2.7 GB of memory)"
+            ),
+        ))
+    }
+}
+
+/// Checks a study's simulation work (in the units of
+/// [`SimSettings::work_per_step`], counted at the step limits) against
+/// [`MAX_SIM_WORK`], as the error of `key`, the key that makes it large;
+/// `levers` says what may be lowered.
+pub fn check_sim_work(work: f64, what: &str, key: &'static str, levers: &str) -> Result<(), KeyError> {
+    if work <= MAX_SIM_WORK {
+        Ok(())
+    } else {
+        Err(KeyError::new(
+            key,
+            format!(
+                "{what} may need {work:.2e} solver units if every settle runs to its step limit (expected at most {MAX_SIM_WORK:e} units, about an hour of one core: lower {levers})"
             ),
         ))
     }
@@ -236,9 +322,19 @@ pub fn orientation(rule: OrientationRule, theta: Option<f64>, theta_deg: Option<
             Err(KeyError::new("theta", "missing (expected theta in rad, or theta_deg)"))
         }
         (None, None) => Ok(None),
-        (Some(t), None) | (None, Some(t)) if !(t.is_finite() && t.abs() <= ANGLE_LIMIT) => Err(KeyError::new(
+        (Some(t), None) if !(t.is_finite() && t.abs() <= ANGLE_LIMIT) => Err(KeyError::new(
             "theta",
-            format!("{t} (expected a finite angle, |theta| <= {ANGLE_LIMIT:e})"),
+            format!(
+                "{} (expected a finite angle, |theta| <= {ANGLE_LIMIT:e} rad)",
+                number(t)
+            ),
+        )),
+        (None, Some(t)) if !(t.is_finite() && t.abs() <= ANGLE_LIMIT_DEG) => Err(KeyError::new(
+            "theta_deg",
+            format!(
+                "{} (expected a finite angle in degrees, |theta_deg| <= {ANGLE_LIMIT_DEG:e}, the {ANGLE_LIMIT:e} rad of theta)",
+                number(t)
+            ),
         )),
         (Some(t), None) => Ok(Some(t)),
         (None, Some(t)) => Ok(Some(t.to_radians())),
@@ -371,16 +467,20 @@ impl Stiffness {
     }
 
     /// Checks every stiffness against the simulator's range (the statics
-    /// take the same).
+    /// take the same, and so does the command line's `--k`).
     pub fn check(self) -> Result<(), KeyError> {
         let k = self.values();
         let (lo, hi) = crate::sim::LIMITS.k;
         if k.iter().all(|v| v.is_finite() && *v >= lo && *v <= hi) {
             Ok(())
         } else {
+            let given = match self {
+                Stiffness::One(k) => number(k),
+                Stiffness::Three(k) => numbers(&k),
+            };
             Err(KeyError::new(
                 "k",
-                format!("{k:?} (expected stiffnesses in [{lo:e}, {hi:e}] N/m)"),
+                format!("{given} (expected stiffnesses in [{lo:e}, {hi:e}] N/m)"),
             ))
         }
     }
@@ -394,7 +494,9 @@ pub const RATIO_LIMIT: f64 = 1e6;
 pub enum Range {
     /// One value.
     One(f64),
-    /// `[start, stop, step]`, stop included (to within step/1000).
+    /// `[start, stop, step]`: start + k·step up to stop, which is the last
+    /// value when it lies within step/1000 of start + k·step; no value
+    /// exceeds stop.
     Steps([f64; 3]),
 }
 
@@ -408,13 +510,21 @@ impl<'de> Deserialize<'de> for Range {
 }
 
 impl Range {
-    /// The values of the range.
+    /// The values of the range: `start + k·step` while they do not exceed
+    /// `stop`; the last is `stop` itself when it is within step/1000 of it
+    /// (so `[1, 2, 0.333334]` ends at 2, not at 2.000002).
     pub fn values(&self) -> Vec<f64> {
         match *self {
             Range::One(v) => vec![v],
             Range::Steps([a, b, h]) => {
                 let n = ((b - a) / h + 1e-3).floor() as usize;
-                (0..=n).map(|k| a + k as f64 * h).collect()
+                let mut v: Vec<f64> = (0..=n).map(|k| a + k as f64 * h).filter(|&x| x <= b).collect();
+                match v.last_mut() {
+                    Some(last) if b - *last <= h / 1000.0 => *last = b,
+                    Some(_) if a + n as f64 * h > b => v.push(b),
+                    _ => {}
+                }
+                v
             }
         }
     }
@@ -432,8 +542,16 @@ impl Range {
         match *self {
             Range::One(v) if v.is_finite() && v > 0.0 && v <= RATIO_LIMIT => Ok(()),
             Range::Steps([a, b, h]) if finite_all(&[a, b, h]) && a > 0.0 && b >= a && h > 0.0 && b <= RATIO_LIMIT => {
-                if (b - a) / h > 10_000.0 {
-                    Err(KeyError::new(key, "more than 10 000 steps"))
+                let steps = (b - a) / h;
+                if steps > 10_000.0 {
+                    Err(KeyError::new(
+                        key,
+                        format!(
+                            "{} is {} steps (expected [start, stop, step] with (stop - start)/step <= 10 000)",
+                            numbers(&[a, b, h]),
+                            number(steps.floor())
+                        ),
+                    ))
                 } else {
                     Ok(())
                 }
@@ -512,23 +630,87 @@ impl ProbeKeys {
     }
 
     /// Checks `k` and the settings it makes with these keys, and that
-    /// `probes` probes stay within [`MAX_SIM_STEPS`].
-    pub fn check(&self, k: Stiffness, probes: f64) -> Result<(), KeyError> {
+    /// `probes` probes stay within [`MAX_SIM_WORK`] at their step limits.
+    /// `count` is the study's key that sets the number of probes
+    /// (`resolution`, `poses`, `per_decade`): the cost error names it,
+    /// unless a `sim` setting raised above its default weighs more.
+    pub fn check(&self, k: Stiffness, probes: f64, count: &'static str) -> Result<(), KeyError> {
         k.check()?;
         let settings = self.settings(k.values());
         settings.validate().map_err(sim_key)?;
-        check_sim_cost(probes * settings.max_total_steps() as f64, &format!("{probes} probes"))
+        let d = ProbeSettings::default();
+        // How far each setting raises the work above its default.
+        let raised = [
+            ("sim.max_steps", settings.max_steps as f64 / d.max_steps as f64),
+            ("sim.substeps", settings.sim.substeps as f64 / d.sim.substeps as f64),
+            (
+                "sim.pgs_iterations",
+                (settings.sim.pgs_iterations as f64 + SUBSTEP_WORK) / (d.sim.pgs_iterations as f64 + SUBSTEP_WORK),
+            ),
+        ];
+        let key = raised
+            .iter()
+            .filter(|(_, r)| *r > 1.0)
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map_or(count, |(k, _)| k);
+        check_sim_work(
+            probes * settings.max_total_work(),
+            &format!(
+                "{} probes of {} settles of at most {} steps, {} solver units each,",
+                number(probes),
+                settings.settles(),
+                settings.max_steps,
+                settings.sim.work_per_step()
+            ),
+            key,
+            &format!("{count}, sim.max_steps, sim.substeps or sim.pgs_iterations, or set sim.jacobian = false"),
+        )
     }
 }
 
+/// The key path of a setting of the `sim` table (`sim.dt`), for messages.
+fn sim_path(field: &str) -> &'static str {
+    const PATHS: [(&str, &str); 24] = [
+        ("actuation", "sim.actuation"),
+        ("c", "sim.c"),
+        ("dt", "sim.dt"),
+        ("substeps", "sim.substeps"),
+        ("pgs_iterations", "sim.pgs_iterations"),
+        ("topology", "sim.topology"),
+        ("omega", "sim.omega"),
+        ("light_ratio", "sim.light_ratio"),
+        ("amplitude", "sim.amplitude"),
+        ("tolerance", "sim.tolerance"),
+        ("calm_steps", "sim.calm_steps"),
+        ("max_steps", "sim.max_steps"),
+        ("jacobian", "sim.jacobian"),
+        ("divergence", "sim.divergence"),
+        ("slider_mass", "sim.slider_mass"),
+        ("link_mass", "sim.link_mass"),
+        ("platform_mass", "sim.platform_mass"),
+        ("slider_inertia", "sim.slider_inertia"),
+        ("link_inertia", "sim.link_inertia"),
+        ("platform_inertia", "sim.platform_inertia"),
+        ("ramp_time", "sim.ramp_time"),
+        ("hold", "sim.hold"),
+        ("record_every", "sim.record_every"),
+        ("warmstart_joints", "sim.warmstart_joints"),
+    ];
+    PATHS.iter().find(|(f, _)| *f == field).map_or("sim", |(_, p)| p)
+}
+
 /// A refused sim setting as the error of the key that set it: `k` for the
-/// stiffness, `speed`, else `sim` (the setting named as in the `sim` table).
+/// stiffness, `speed`, else the setting's path in the `sim` table
+/// (`sim.dt`).
 pub fn sim_key(e: SimError) -> KeyError {
     match e {
         SimError::BadSettings { field, value, expected } => match field {
             "k" => KeyError::new("k", format!("{value} (expected {expected})")),
             "speed" => KeyError::new("speed", format!("{value} (expected {expected})")),
-            _ => KeyError::new("sim", format!("{field} = {value} (expected {expected})")),
+            _ => match sim_path(field) {
+                "sim" => KeyError::new("sim", format!("{field} = {value} (expected {expected})")),
+                path => KeyError::new(path, format!("{value} (expected {expected})")),
+            },
         },
         other => KeyError::new("sim", other.to_string()),
     }

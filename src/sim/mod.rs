@@ -149,13 +149,13 @@ mod model;
 mod probe;
 mod trajectory;
 
-pub use model::{Actuation, LIMITS, Limits, MassModel, Mechanism, SimSettings, Topology};
+pub use model::{Actuation, LIMITS, Limits, MAX_SIM_WORK, MassModel, Mechanism, SUBSTEP_WORK, SimSettings, Topology};
 pub use probe::{
     PROBE_LIMITS, ProbeLimits, ProbeMasses, ProbeResult, ProbeSettings, ProbeStatus, ProbeTiming, Rows, probe,
     probe_batch,
 };
 pub use trajectory::{
-    MAX_ROWS, MAX_STEPS, Path, Trajectory, TrajectoryRow, TrajectorySettings, TrajectoryStatus, drive, preflight,
+    MAX_ROWS, Path, ROW_BYTES, Trajectory, TrajectoryRow, TrajectorySettings, TrajectoryStatus, drive, preflight,
 };
 
 use crate::kinematics::error::Unreachable;

@@ -168,14 +168,58 @@ pub const LIMITS: Limits = Limits {
     pgs_iterations: (1, 1024),
 };
 
+/// A range bound for a message: `0`, `1`, `1e12`, `1e-7`.
+fn bound(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else {
+        format!("{v:e}").trim_end_matches("e0").to_string()
+    }
+}
+
 /// `v` in `[lo, hi]` (finite), or the error of `field`.
 pub(crate) fn in_range(field: &'static str, v: f64, (lo, hi): (f64, f64), unit: &str) -> Result<(), SimError> {
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else {
-        Err(bad(field, number(v), &format!("a value in [{lo:e}, {hi:e}] {unit}")))
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        Err(bad(
+            field,
+            number(v),
+            &format!("a value in [{}, {}]{unit}", bound(lo), bound(hi)),
+        ))
     }
 }
+
+/// The most solver work one study may ask for, in units of
+/// [`SimSettings::work_per_step`], counted at the step limits (probes
+/// × settles × `max_steps`, or the steps of a trajectory).
+///
+/// Measured with the release binary on one core of this project's 2-core
+/// machine (`isoloci run --threads 1`, user time / steps; 2026-12-16):
+/// probes that never settle (`calm_steps = 1000`, `tolerance = 1e-15`), at
+/// substeps × PGS iterations 1×1, 1×32, 1×128, 1×1024, 4×32, 16×4, 64×1,
+/// 64×32: 26.5, 46.7, 147, 792, 207, 440, 1558, 2611 µs per step, that is
+/// 0.66 to 0.93 µs per unit; trajectories (physical masses, 1×4, 1×32,
+/// 1×256, 8×4, 8×32): 49, 80, 203, 291, 408 µs per step, 0.64 to 1.45 µs
+/// per unit (their per-step bookkeeping weighs at low settings).
+/// Re-measured on a quieter machine (one probe of 12 settles of 1000 steps,
+/// `calm_steps = max_steps = 1000`, `tolerance = 2.3e-10`): 1×32 in 0.43 s,
+/// 36 µs per step, 0.58 µs per unit; 4×128 in 3.88 s, 323 µs per step,
+/// 0.51 µs per unit. So 4e9 units are 35 minutes to 1.6 hours, about an
+/// hour, of one core if every settle runs to its limit;
+/// probes that settle (19 to 44 steps at the defaults) take a small
+/// fraction of that.
+pub const MAX_SIM_WORK: f64 = 4e9;
+
+/// The per-substep cost of a step beyond its PGS iterations, in PGS
+/// iterations (fitted to the measurements of [`MAX_SIM_WORK`]: about 25 µs
+/// per substep against 0.8 µs per iteration).
+pub const SUBSTEP_WORK: f64 = 30.0;
 
 /// `n` in `[lo, hi]`, or the error of `field`.
 pub(crate) fn count_in(field: &'static str, n: usize, (lo, hi): (usize, usize)) -> Result<(), SimError> {
@@ -195,6 +239,12 @@ pub(crate) fn bad(field: &'static str, value: impl std::fmt::Display, expected: 
 }
 
 impl SimSettings {
+    /// The solver work of one step: `substeps × (pgs_iterations +`
+    /// [`SUBSTEP_WORK`]`)`, about 0.8 µs each (see [`MAX_SIM_WORK`]).
+    pub fn work_per_step(&self) -> f64 {
+        self.substeps as f64 * (self.pgs_iterations as f64 + SUBSTEP_WORK)
+    }
+
     /// Checks that every setting lies in its stated range ([`LIMITS`]);
     /// an error names the setting as the scenario's `sim` table does.
     pub fn validate(&self) -> Result<(), SimError> {
@@ -510,13 +560,11 @@ impl Mechanism {
         slider_masses: [f64; 3],
     ) -> Result<Mechanism, SimError> {
         settings.validate_dynamics()?;
-        if !slider_masses.iter().all(|m| m.is_finite() && *m > 0.0) {
-            return Err(bad(
-                "slider_mass",
-                format!("{slider_masses:?}"),
-                "finite masses > 0 (kg)",
-            ));
-        }
+        // The masses come checked: from `masses.slider_mass` (in
+        // `LIMITS.mass`, see `new` and `ProbeSettings::validate`) or the
+        // quasi-static k/omega², finite and > 0 for every k and omega in
+        // their ranges.
+        debug_assert!(slider_masses.iter().all(|m| m.is_finite() && *m > 0.0));
         let q = design.inverse(pose, mode)?;
         Ok(Mechanism::from_posture(design, &q, settings, slider_masses))
     }

@@ -36,6 +36,7 @@ use super::SimError;
 use super::model::{Actuation, MassModel, Mechanism, SimSettings, bad, count_in, in_range};
 use crate::kinematics::conditioning::kappa;
 use crate::kinematics::design::Design;
+use crate::kinematics::error::number;
 use crate::kinematics::geometry::{Pose, normalised_norm};
 use crate::kinematics::ik::Posture;
 use crate::kinematics::jacobian::{Jacobians, SINGULAR_KAPPA};
@@ -156,9 +157,34 @@ impl ProbeSettings {
         }
         in_range("amplitude", self.amplitude, l.amplitude, "")?;
         in_range("tolerance", self.tolerance, l.tolerance, "")?;
+        // The residual is relative to the probe displacement, so it cannot
+        // resolve less than one ulp of a position relative to it: measured
+        // floors are 0.9 to 9 times eps/amplitude (amplitudes 1e-10 to
+        // 1e-4, two poses). Below that no probe can ever settle.
+        let floor = f64::EPSILON / self.amplitude;
+        if self.tolerance < floor {
+            return Err(bad(
+                "tolerance",
+                number(self.tolerance),
+                &format!(
+                    "at least eps/amplitude = {floor:.1e} (with amplitude = {}): below it the residual cannot resolve the probe displacement, and no probe would settle",
+                    number(self.amplitude)
+                ),
+            ));
+        }
         in_range("divergence", self.divergence, l.divergence, "")?;
         count_in("calm_steps", self.calm_steps, l.calm_steps)?;
         count_in("max_steps", self.max_steps, l.max_steps)?;
+        if self.calm_steps > self.max_steps {
+            return Err(bad(
+                "calm_steps",
+                self.calm_steps,
+                &format!(
+                    "at most max_steps = {} (a settle must be able to stay calm for calm_steps steps within max_steps)",
+                    self.max_steps
+                ),
+            ));
+        }
         if self.sim.actuation != Actuation::Spring {
             return Err(bad(
                 "actuation",
@@ -172,9 +198,16 @@ impl ProbeSettings {
         self.sim.validate()
     }
 
-    /// The most steps one probe may take: every settle at its limit.
-    pub fn max_total_steps(&self) -> u64 {
-        (if self.jacobian { 12 } else { 6 }) * self.max_steps as u64
+    /// Settles of one probe: ± loads along three directions, and ± actuator
+    /// steps for the Jacobian.
+    pub fn settles(&self) -> u64 {
+        if self.jacobian { 12 } else { 6 }
+    }
+
+    /// The most solver work one probe may take ([`SimSettings::work_per_step`]
+    /// units): every settle at its step limit.
+    pub fn max_total_work(&self) -> f64 {
+        (self.settles() * self.max_steps as u64) as f64 * self.sim.work_per_step()
     }
 }
 

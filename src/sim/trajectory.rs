@@ -32,7 +32,7 @@
 //! rows recorded so far.
 
 use super::SimError;
-use super::model::{Actuation, Mechanism, SimSettings, count_in, in_range};
+use super::model::{Actuation, MAX_SIM_WORK, Mechanism, SUBSTEP_WORK, SimSettings, bad, count_in, in_range};
 use crate::kinematics::design::Design;
 use crate::kinematics::geometry::{Pose, normalised_norm};
 use crate::kinematics::jacobian::Jacobians;
@@ -163,13 +163,25 @@ pub struct Trajectory {
     pub max_tracking_error: f64,
     /// Largest constraint violation over every simulated step (m).
     pub max_constraint_violation: f64,
+    /// Normalised length of the path (m; 0 for a path that does not move).
+    pub length: f64,
+    /// Largest normalised distance of the commanded pose from the start,
+    /// over every simulated step (m).
+    pub commanded_reach: f64,
+    /// Largest normalised distance of the simulated pose from the start,
+    /// over every simulated step with a finite state (m): much less than
+    /// `commanded_reach` means the mechanism did not follow.
+    pub travel: f64,
 }
 
-/// Most steps one run may take (a refused run says so): every commanded
-/// pose is checked before the first step, about 0.1 s per million steps.
-pub const MAX_STEPS: u64 = 100_000_000;
-/// Most rows one run may record.
-pub const MAX_ROWS: u64 = 10_000_000;
+/// Bytes of one recorded row in the CSV at most: 15 numbers of at most 24
+/// characters (the longest shortest-round-trip f64) and their separators.
+pub const ROW_BYTES: u64 = 15 * 25;
+/// Most rows one run may record: a CSV of at most 375 MB
+/// ([`ROW_BYTES`] each), as many points per plotted curve, and 120 B of
+/// memory per row. The steps are bounded by the solver work
+/// ([`super::MAX_SIM_WORK`], the bound probes share).
+pub const MAX_ROWS: u64 = 1_000_000;
 
 /// One rest-to-rest piece: a straight segment or an arc.
 #[derive(Debug, Clone, Copy)]
@@ -409,6 +421,28 @@ pub fn preflight(
     Ok(prepare(design, mode, path, settings)?.n_steps)
 }
 
+/// The setting that makes a run too costly: the one furthest from its
+/// default in the costly direction (a setting at its default was not
+/// given), or `path` when every setting is at or below its default cost.
+fn work_lever(s: &TrajectorySettings, duration: f64) -> &'static str {
+    let d = TrajectorySettings::default();
+    let ratios = [
+        ("speed", d.speed / s.speed),
+        ("dt", d.sim.dt / s.sim.dt),
+        ("hold", (duration + s.hold) / (duration + d.hold).max(f64::MIN_POSITIVE)),
+        ("substeps", s.sim.substeps as f64 / d.sim.substeps as f64),
+        (
+            "pgs_iterations",
+            (s.sim.pgs_iterations as f64 + SUBSTEP_WORK) / (d.sim.pgs_iterations as f64 + SUBSTEP_WORK),
+        ),
+    ];
+    ratios
+        .iter()
+        .filter(|(_, r)| *r > 1.0)
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map_or("path", |(f, _)| f)
+}
+
 fn prepare<'a>(
     design: &'a Design,
     mode: WorkingMode,
@@ -421,12 +455,29 @@ fn prepare<'a>(
     let duration: f64 = timed.iter().map(|p| p.duration).sum();
     let dt = s.sim.dt;
     let n_steps = ((duration + s.hold) / dt - 1e-9).ceil().max(1.0) as u64;
-    if n_steps > MAX_STEPS || n_steps / s.record_every as u64 > MAX_ROWS {
-        return Err(SimError::BadSettings {
-            field: "speed / sim.dt / sim.record_every",
-            value: format!("{n_steps} steps, a row every {}", s.record_every),
-            expected: format!("at most {MAX_STEPS} steps and {MAX_ROWS} recorded rows"),
-        });
+    let per_step = s.sim.work_per_step();
+    let work = n_steps as f64 * per_step;
+    if work > MAX_SIM_WORK {
+        return Err(bad(
+            work_lever(s, duration),
+            format!("{n_steps} steps of {per_step} solver units each, {work:.2e} units"),
+            &format!(
+                "at most {MAX_SIM_WORK:e} solver units, about an hour of one core: raise speed or sim.dt, or lower sim.hold, sim.substeps or sim.pgs_iterations, or drive a shorter path"
+            ),
+        ));
+    }
+    let every = s.record_every as u64;
+    let rows = n_steps.div_ceil(every);
+    if rows > MAX_ROWS {
+        return Err(bad(
+            "record_every",
+            format!("{every} ({n_steps} steps, {rows} recorded rows)"),
+            &format!(
+                "at least {} for at most {MAX_ROWS} recorded rows (a CSV of at most {} MB)",
+                n_steps.div_ceil(MAX_ROWS),
+                MAX_ROWS * ROW_BYTES / 1_000_000
+            ),
+        ));
     }
     let kinematic = s.sim.actuation == Actuation::Kinematic;
     let sub = s.sim.substeps as f64;
@@ -468,6 +519,7 @@ pub fn drive(
     let mut rows = Vec::with_capacity((n_steps as usize) / s.record_every + 1);
     let mut max_err: f64 = 0.0;
     let mut max_viol: f64 = 0.0;
+    let (mut reach, mut travel): (f64, f64) = (0.0, 0.0);
     let mut status = TrajectoryStatus::Completed;
     let mut message = None;
     for k in 0..n_steps {
@@ -480,9 +532,11 @@ pub fn drive(
         let viol = mech.constraint_violation();
         let err = normalised_distance(pose, commanded, cl);
         let bad_state = !viol.is_finite() || !err.is_finite() || !mech.is_finite();
+        reach = reach.max(normalised_distance(commanded, start, cl));
         if !bad_state {
             max_err = max_err.max(err);
             max_viol = max_viol.max(viol);
+            travel = travel.max(normalised_distance(pose, start, cl));
         }
         let last = k + 1 == n_steps;
         let stop = bad_state || viol > limit;
@@ -518,5 +572,8 @@ pub fn drive(
         duration,
         max_tracking_error: max_err,
         max_constraint_violation: max_viol,
+        length: timed.iter().map(|p| p.length).sum(),
+        commanded_reach: reach,
+        travel,
     })
 }

@@ -72,31 +72,8 @@ impl Scenario {
 
     /// Parses and validates scenario text (`path` is used in messages).
     pub fn parse(path: &Path, text: &str) -> Result<Scenario, ScenarioError> {
+        // Each study's name was checked before it was validated.
         let (design_spec, design, studies) = parse_tables(path, text)?;
-        let mut seen = std::collections::HashSet::new();
-        for (i, s) in studies.iter().enumerate() {
-            let key = |k: &str| Some(format!("study[{}].{k}", i + 1));
-            if !valid_name(s.name()) {
-                return Err(ScenarioError::new(
-                    path,
-                    key("name"),
-                    format!(
-                        "{:?} is not a usable name (expected 1 to 100 letters, digits, '_' or '-', starting with a letter or digit: it names the output files)",
-                        s.name()
-                    ),
-                ));
-            }
-            if !seen.insert(s.name().to_string()) {
-                return Err(ScenarioError::new(
-                    path,
-                    key("name"),
-                    format!(
-                        "{:?} is used by an earlier study (expected unique names: they name the output files)",
-                        s.name()
-                    ),
-                ));
-            }
-        }
         check_outputs(path, &studies)?;
         Ok(Scenario {
             path: path.to_path_buf(),
@@ -143,6 +120,8 @@ fn parse_tables(path: &Path, text: &str) -> Result<Tables, ScenarioError> {
     let design_spec = DesignSpec::deserialize(ValueDeserializer::from(design)).map_err(err)?;
     let design = design_spec.design().map_err(|e| ScenarioError::from_design(path, e))?;
     let mut studies = Vec::new();
+    // The names so far, in lower case.
+    let mut names: Vec<String> = Vec::new();
     if let Some(list) = table.remove("study") {
         let span = list.span();
         let DeValue::Array(items) = list.into_inner() else {
@@ -176,6 +155,15 @@ fn parse_tables(path: &Path, text: &str) -> Result<Tables, ScenarioError> {
                     format!("unknown study kind {:?} (expected one of {})", kind.as_ref(), kinds()),
                 ));
             };
+            // The name first: before the study's (possibly costly)
+            // validation, and located. One that is not a string is left
+            // to the study's table, which says so.
+            if let Some(v) = t.get("name")
+                && let DeValue::String(name) = v.get_ref()
+            {
+                check_name(name, &names).map_err(|m| at(v.span(), key("name"), m))?;
+                names.push(name.to_lowercase());
+            }
             let study = entry.parse(toml::Spanned::new(span, t), &design).map_err(|e| match e {
                 TableError::Toml(e) => err(e),
                 TableError::Key { error, span } => {
@@ -199,17 +187,47 @@ fn parse_tables(path: &Path, text: &str) -> Result<Tables, ScenarioError> {
     Ok((design_spec, design, studies))
 }
 
+/// Names the run's own files take (`summary.json`, `report.md`).
+const RUN_NAMES: [&str; 2] = ["summary", "report"];
+
+/// Checks a study name: usable as a file stem, not one of [`RUN_NAMES`],
+/// and not used by an earlier study (`earlier`, in lower case). Names are
+/// compared without regard to case: on macOS and Windows `A.csv` and
+/// `a.csv` are one file.
+fn check_name(name: &str, earlier: &[String]) -> Result<(), String> {
+    if !valid_name(name) {
+        return Err(format!(
+            "{name:?} is not a usable name (expected 1 to 100 letters, digits, '_' or '-', starting with a letter or digit: it names the output files)"
+        ));
+    }
+    let lower = name.to_lowercase();
+    if RUN_NAMES.contains(&lower.as_str()) {
+        return Err(format!(
+            "{name:?} is taken: the run writes summary.json and report.md itself (expected another name; summary and report are taken, in any case)"
+        ));
+    }
+    if earlier.contains(&lower) {
+        return Err(format!(
+            "{name:?} is used by an earlier study (expected unique names, whatever their case: they name the output files, and on macOS and Windows names that differ only in case are one file)"
+        ));
+    }
+    Ok(())
+}
+
 /// Files the run itself writes into the results folder.
 const RUN_FILES: [&str; 3] = ["summary.json", "report.md", crate::app::output::MARKER];
 
 /// No two studies may write the same file, and none may write the run's
 /// own files (a study named `summary` would overwrite `summary.json`).
 fn check_outputs(path: &Path, studies: &[Box<dyn Study>]) -> Result<(), ScenarioError> {
+    // Keyed in lower case: on macOS and Windows `A_wm1.csv` and `a_wm1.csv`
+    // are one file.
     let mut owner: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
     for (i, s) in studies.iter().enumerate() {
         let key = Some(format!("study[{}].name", i + 1));
         for f in s.outputs() {
-            if RUN_FILES.contains(&f.as_str()) {
+            let lower = f.to_lowercase();
+            if RUN_FILES.iter().any(|r| r.to_lowercase() == lower) {
                 return Err(ScenarioError::new(
                     path,
                     key,
@@ -219,19 +237,19 @@ fn check_outputs(path: &Path, studies: &[Box<dyn Study>]) -> Result<(), Scenario
                     ),
                 ));
             }
-            if let Some(&j) = owner.get(&f) {
+            if let Some(&j) = owner.get(&lower) {
                 return Err(ScenarioError::new(
                     path,
                     key,
                     format!(
-                        "{:?} would write {f}, which study[{}] ({:?}) writes too (expected names whose files do not collide)",
+                        "{:?} would write {f}, which study[{}] ({:?}) writes too, whatever the case (expected names whose files do not collide)",
                         s.name(),
                         j + 1,
                         studies[j].name()
                     ),
                 ));
             }
-            owner.insert(f, i);
+            owner.insert(lower, i);
         }
     }
     Ok(())

@@ -2,7 +2,7 @@
 
 use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, files};
 use crate::app::format::{AssemblyDef, ser};
-use crate::app::keys::{COORDINATE_LIMIT, Fixed, KeyError, check_list, finite_all};
+use crate::app::keys::{Fixed, KeyError, check_joints, check_list};
 use crate::app::output::{Csv, num, write_json};
 use crate::kinematics::design::Design;
 use crate::kinematics::dk::Assembly;
@@ -22,19 +22,8 @@ impl Spec for DirectKinematics {
 
     fn validate(&self, _: &Common, _: &Design) -> Result<(), KeyError> {
         check_list("rho", self.rho.len(), "[rho_1, rho_2, rho_3]")?;
-        if let Some(i) = self
-            .rho
-            .iter()
-            .position(|q| !(finite_all(&q.0) && q.iter().all(|v| v.abs() <= COORDINATE_LIMIT)))
-        {
-            return Err(KeyError::new(
-                "rho",
-                format!(
-                    "entry {} is {:?} (expected joint coordinates within ±{COORDINATE_LIMIT:e} m)",
-                    i + 1,
-                    self.rho[i].0
-                ),
-            ));
+        for (i, q) in self.rho.iter().enumerate() {
+            check_joints("rho", Some(i), q)?;
         }
         Ok(())
     }

@@ -7,7 +7,7 @@ use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, files};
 use crate::analysis::grid::Matrix;
 use crate::analysis::maps::{Indices, global_indices};
 use crate::app::format::{IndicesDef, MatrixDef, MatrixKey, Mode, ModeDef};
-use crate::app::keys::{KeyError, MapRule, OrientationRule, check_map_cost, no_stroke};
+use crate::app::keys::{KeyError, MapRule, OrientationRule, check_grid_cells, check_map_cost_of, no_stroke};
 use crate::app::output::{Csv, num, write_json};
 use crate::kinematics::design::Design;
 use crate::kinematics::mode::WorkingMode;
@@ -40,8 +40,12 @@ impl Spec for GlobalIndices {
 
     fn validate(&self, common: &Common, design: &Design) -> Result<(), KeyError> {
         no_stroke(Self::KIND, design)?;
+        let map = common.map();
+        if self.convergence {
+            check_grid_cells("resolution", 2 * map.resolution, "convergence = true")?;
+        }
         let maps = if self.convergence { 5.0 } else { 1.0 };
-        check_map_cost(common.map().samples_of(maps))
+        check_map_cost_of(map.samples_of(maps), map.cost_key())
     }
 
     fn outputs(&self, common: &Common) -> Vec<String> {

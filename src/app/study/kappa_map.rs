@@ -4,7 +4,7 @@
 use super::figures::{grid_of, map_files, single_map_output, star_map};
 use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput};
 use crate::app::format::{MatrixKey, Mode};
-use crate::app::keys::{KeyError, MAX_RESOLUTION, MapRule, OrientationRule, check_map_cost, no_stroke};
+use crate::app::keys::{KeyError, MAX_RESOLUTION, MapRule, OrientationRule, check_map_cost_of, no_stroke};
 use crate::kinematics::design::Design;
 use serde::Deserialize;
 
@@ -38,7 +38,8 @@ impl Spec for KappaMap {
 
     fn validate(&self, common: &Common, design: &Design) -> Result<(), KeyError> {
         no_stroke(Self::KIND, design)?;
-        check_map_cost(common.map().samples_of(1.0))
+        let map = common.map();
+        check_map_cost_of(map.samples_of(1.0), map.cost_key())
     }
 
     fn outputs(&self, common: &Common) -> Vec<String> {

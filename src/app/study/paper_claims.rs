@@ -9,7 +9,7 @@ use super::sweep::{SweepRow, argmax, check_designs, sweep_rows};
 use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, files};
 use crate::analysis::grid::{Grid, KappaMap, Matrix};
 use crate::analysis::maps::{MapSet, PointResult, Search, kappa_star_at, kappa_star_maps};
-use crate::app::keys::{KeyError, MapRule, OrientationRule, Range, check_map_cost, no_stroke};
+use crate::app::keys::{KeyError, MapRule, OrientationRule, Range, check_grid_cells, check_map_cost_of, no_stroke};
 use crate::app::output::write_json;
 use crate::kinematics::design::{Design, RReading};
 use crate::kinematics::geometry::{Pose, V2};
@@ -56,7 +56,19 @@ impl Spec for PaperClaims {
         // sweep of both modes, and the twice-finer checks (at most 3 of 2
         // designs each, 4 times the cells).
         let maps = 2.0 * (2.0 + 2.0 * points.len() as f64 + 3.0 * 2.0 * 4.0);
-        check_map_cost(common.map().samples_of(maps))
+        let map = common.map();
+        check_grid_cells(
+            "resolution",
+            2 * map.resolution,
+            "the twice-finer check of a paper claim",
+        )?;
+        // The sweep's length weighs as much as the grid.
+        let key = if points.len() > map.resolution {
+            "R_over_r"
+        } else {
+            "resolution"
+        };
+        check_map_cost_of(map.samples_of(maps), key)
     }
 
     fn outputs(&self, common: &Common) -> Vec<String> {
@@ -97,6 +109,24 @@ pub struct Claim {
 
 fn verdict(ok: bool) -> Verdict {
     if ok { Verdict::Holds } else { Verdict::Fails }
+}
+
+/// The evidence of a claim that had nothing to be judged on (no reachable
+/// point: an empty workspace): marked `no_data`, and the verdict is
+/// inconclusive ([`judged`]).
+fn no_data(mut ev: Value) -> Value {
+    ev["no_data"] = json!(true);
+    ev
+}
+
+/// `verdict` and `ev`, or inconclusive with the evidence marked
+/// [`no_data`] when there was no data.
+fn judged(data: bool, verdict: Verdict, ev: Value) -> (Verdict, Value) {
+    if data {
+        (verdict, ev)
+    } else {
+        (Verdict::Inconclusive, no_data(ev))
+    }
 }
 
 fn wm(n: i64) -> WorkingMode {
@@ -182,6 +212,11 @@ impl Judge<'_> {
         }
     }
 
+    /// A claim judged by [`judged`].
+    fn claim_on(&self, id: &'static str, claim: &'static str, (verdict, evidence): (Verdict, Value)) -> Claim {
+        self.claim(id, claim, verdict, evidence)
+    }
+
     /// C1, C2: the isotropic configuration furthest from serial singularities.
     fn isotropy(&self, reading: RReading) -> [Claim; 2] {
         let d = &self.d;
@@ -192,10 +227,10 @@ impl Judge<'_> {
             (i.kappa_k, i.kappa_a, i.serial_margin)
         });
         [
-            self.claim(
+            self.claim_on(
                 "isotropy_r_is_R_over_2",
                 "The isotropic configuration furthest from serial singularities (legs along the rails) needs r = R/2",
-                verdict(
+                judged(iso.is_some(), verdict(
                     (needed - paper::ISOTROPIC_R_OVER_R).abs() < 1e-12 && iso_k >= 1.0 - 1e-9 && margin >= 1.0 - 1e-6,
                 ),
                 json!({
@@ -204,18 +239,18 @@ impl Judge<'_> {
                     "best_kappa_K_WM1": iso_k, "serial_margin_min_abs_m_over_l": margin,
                     "pose": iso.as_ref().map(|i| [i.pose.x, i.pose.y, i.pose.theta]),
                     "rule": "holds iff legs along the rails are isotropic exactly at R/r = 2 (d = r) and the isotropy search at the paper's R/r finds kappa(Kbar) >= 1 - 1e-9 with min|m_i|/l >= 1 - 1e-6",
-                }),
+                })),
             ),
-            self.claim(
+            self.claim_on(
                 "L_sqrt2_r_isotropic",
                 "L = sqrt(2)·r makes Abar and Kbar isotropic at the isotropic configuration",
-                verdict(iso_a >= 1.0 - 1e-9 && iso_k >= 1.0 - 1e-9),
+                judged(iso.is_some(), verdict(iso_a >= 1.0 - 1e-9 && iso_k >= 1.0 - 1e-9),
                 json!({
                     "design": tag, "L": d.char_len(), "kappa_A": iso_a, "kappa_K": iso_k,
                     "gamma_deg": iso.as_ref().map(|i| i.gamma.map(f64::to_degrees)),
                     "paper_L_sqrt2_r_sin_gamma": iso.as_ref().map(|i| i.paper_l),
                     "rule": "holds iff kappa(Abar) and kappa(Kbar) >= 1 - 1e-9 at the best-conditioned WM1 pose",
-                }),
+                })),
             ),
         ]
     }
@@ -236,18 +271,22 @@ impl Judge<'_> {
     }
 
     fn b_maps_identical(&self, m1: &MapSet, m2: &MapSet) -> Claim {
-        let b_diff = m1.maps[1]
+        let both: Vec<f64> = m1.maps[1]
             .kappa
             .iter()
             .zip(&m2.maps[1].kappa)
             .filter(|(a, b)| a.is_finite() && b.is_finite())
             .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        self.claim(
+            .collect();
+        let b_diff = both.iter().copied().fold(0.0, f64::max);
+        self.claim_on(
             "B_maps_WM1_WM2_identical",
             "The isoconditioning loci of B are identical for WM1 and WM2",
-            verdict(b_diff <= 1e-9),
-            json!({"design": self.tag, "resolution": self.resolution, "max_abs_difference": b_diff, "rule": "holds iff max |kappa*_B(WM1) - kappa*_B(WM2)| <= 1e-9 over the grid"}),
+            judged(
+                !both.is_empty(),
+                verdict(b_diff <= 1e-9),
+                json!({"design": self.tag, "resolution": self.resolution, "max_abs_difference": b_diff, "rule": "holds iff max |kappa*_B(WM1) - kappa*_B(WM2)| <= 1e-9 over the grid"}),
+            ),
         )
     }
 
@@ -283,15 +322,15 @@ impl Judge<'_> {
                 worst[2] = worst[2].max(cmp(kappa_star_at(d, wm(4), p4.x, p4.y, &search), &a2));
             }
         }
-        self.claim(
+        self.claim_on(
             "mode_symmetries",
             "WM5 is WM1 mirrored; WM3 and WM4 are WM2 rotated by 120° and 240°",
-            verdict(worst.iter().all(|&w| w <= MAP_TOL)),
+            judged(n_pts > 0, verdict(worst.iter().all(|&w| w <= MAP_TOL)),
             json!({
                 "design": self.tag, "points": n_pts,
                 "max_diff_WM5_vs_mirrored_WM1": worst[0], "max_diff_WM3_vs_WM2_rotated_120": worst[1], "max_diff_WM4_vs_WM2_rotated_240": worst[2],
                 "rule": format!("holds iff every kappa* (all three matrices) agrees to {MAP_TOL:e} (the accuracy the maps guarantee; a broken symmetry shows as O(0.1)) at the mirrored / rotated points"),
-            }),
+            })),
         )
     }
 
@@ -333,14 +372,14 @@ impl Judge<'_> {
                 }
             }
         }
-        self.claim(
+        self.claim_on(
             "singularity_at_every_orientation",
             "For any orientation of the end-effector there is a singular configuration",
-            if tested == 0 { Verdict::Inconclusive } else { verdict(with_sing == tested) },
+            judged(tested > 0, verdict(with_sing == tested),
             json!({
                 "design": self.tag, "grid": SING_RES, "orientations_reachable": tested, "with_parallel_singularity": with_sing, "without": missing,
                 "rule": format!("72 orientations (5° apart): holds iff for each orientation reachable in WM1 or WM2, det A changes sign inside the fixed-orientation workspace of one of them ({SING_RES}² grid); serial singularities, on the workspace boundary, exist trivially and are not counted. 'without' lists the others with the smallest kappa(Abar) met there"),
-            }),
+            })),
         )
     }
 
@@ -351,10 +390,10 @@ impl Judge<'_> {
         let (k1, c_k1, n_k1) = top_region(&m1.maps[2]);
         let (k2, _, n_k2) = top_region(&m2.maps[2]);
         let cells = [n_a1, n_k1, n_a2, n_k2];
-        self.claim(
+        self.claim_on(
             "loci_shapes",
             "The WM1 loci of Abar and Kbar resemble concentric circles around the isotropic pose; those of WM2 resemble ellipses",
-            if cells.iter().any(|&c| c < MIN_REGION_CELLS) {
+            judged(cells.iter().any(|&c| c > 0), if cells.iter().any(|&c| c < MIN_REGION_CELLS) {
                 Verdict::Inconclusive
             } else {
                 verdict(a1 <= ROUND && k1 <= ROUND && a2 > ROUND && k2 > ROUND)
@@ -364,7 +403,7 @@ impl Judge<'_> {
                 "aspect_A_WM1": a1, "aspect_K_WM1": k1, "aspect_A_WM2": a2, "aspect_K_WM2": k2,
                 "centroid_A_WM1": c_a1, "centroid_K_WM1": c_k1,
                 "rule": format!("aspect = sqrt(eigenvalue ratio) of the second moments of the region kappa* >= 0.9·max; holds iff WM1 <= {ROUND} (near-circular) and WM2 > {ROUND} (elliptical), for both matrices; inconclusive if a region has fewer than {MIN_REGION_CELLS} cells"),
-            }),
+            })),
         )
     }
 }
@@ -442,16 +481,16 @@ impl Curves<'_, '_> {
         let arg_s = argmax(rrs, &s);
         let (attains, s_max) = self.s_attains();
         let s_half = self.value_at(&s, paper::S_MAX_AT);
-        self.judge.claim(
+        self.judge.claim_on(
             "S_max_at_R_over_r_0.5",
             "The workspace area S(R/r) is maximal at R/r = 0.5 (l/r = 2)",
-            match s_half {
+            judged(s_max > 0.0, match s_half {
                 Some(v) if self.in_range(paper::S_MAX_AT) => verdict(v >= s_max * (1.0 - S_TIE)),
                 _ => Verdict::Inconclusive,
             },
             json!({"l_over_r": self.lr, "S_max": s_max, "S_at_0.5": s_half, "first_argmax_R_over_r": arg_s,
                 "max_attained_from_to": [attains.first(), attains.last()], "range": [rrs[0], rrs[rrs.len() - 1], step],
-                "rule": format!("S is exact (polygon area, no grid); holds iff S(0.5) is the sweep's maximum to {S_TIE:e} relative (S may be flat over a range of R/r, reported as max_attained_from_to)")}),
+                "rule": format!("S is exact (polygon area, no grid); holds iff S(0.5) is the sweep's maximum to {S_TIE:e} relative (S may be flat over a range of R/r, reported as max_attained_from_to)")})),
         )
     }
 
@@ -481,14 +520,14 @@ impl Curves<'_, '_> {
         } else {
             None
         };
-        Ok(self.judge.claim(
+        Ok(self.judge.claim_on(
             "mean_kappa_A_WM1_increases_with_R",
             "The mean of kappa*(Abar) in WM1 increases with R",
-            verdict(fine_drop.is_none_or(|f| f <= 0.0)),
+            judged(ka1.iter().any(|y| y.is_finite()), verdict(fine_drop.is_none_or(|f| f <= 0.0)),
             json!({"first": ka1.first(), "last": ka1.last(),
                 "largest_drop": drawdown.0, "drop_from_R_over_r": drawdown.1, "drop_to_R_over_r": drawdown.2,
                 "same_drop_at_2n": fine_drop, "resolution": self.judge.resolution, "workspace_empty_from_R_over_r": empty_from,
-                "rule": "holds iff the curve never falls below an earlier value, a fall counting only if it is still there at twice the resolution; judged where the workspace exists"}),
+                "rule": "holds iff the curve never falls below an earlier value, a fall counting only if it is still there at twice the resolution; judged where the workspace exists"})),
         ))
     }
 
@@ -505,7 +544,7 @@ impl Curves<'_, '_> {
             return Ok((Verdict::Inconclusive, ev));
         }
         let Some(a) = arg else {
-            return Ok((Verdict::Inconclusive, ev));
+            return Ok((Verdict::Inconclusive, no_data(ev)));
         };
         if (a - claimed).abs() <= tol + 1e-9 {
             return Ok((Verdict::Holds, ev));
@@ -525,17 +564,21 @@ impl Curves<'_, '_> {
     fn b_same(&self) -> Claim {
         let kb1 = self.series(1, Matrix::B, |r| r.kappa_mean);
         let kb2 = self.series(2, Matrix::B, |r| r.kappa_mean);
-        let bd = kb1
+        let both: Vec<f64> = kb1
             .iter()
             .zip(&kb2)
             .filter(|(a, b)| a.is_finite() && b.is_finite())
             .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        self.judge.claim(
+            .collect();
+        let bd = both.iter().copied().fold(0.0, f64::max);
+        self.judge.claim_on(
             "mean_kappa_B_same_WM1_WM2",
             "The mean of kappa*(B) is the same for WM1 and WM2 at every R/r",
-            verdict(bd <= MAP_TOL),
-            json!({"max_abs_difference": bd, "rule": format!("holds iff the two curves agree to {MAP_TOL:e} wherever both are defined")}),
+            judged(
+                !both.is_empty(),
+                verdict(bd <= MAP_TOL),
+                json!({"max_abs_difference": bd, "rule": format!("holds iff the two curves agree to {MAP_TOL:e} wherever both are defined")}),
+            ),
         )
     }
 
@@ -543,16 +586,16 @@ impl Curves<'_, '_> {
         let kk1 = self.series(1, Matrix::K, |r| r.kappa_mean);
         let arg_k1 = argmax(&self.rrs, &kk1);
         let (attains, _) = self.s_attains();
-        self.judge.claim(
+        self.judge.claim_on(
             "WM1_kappa_K_optimum_differs_from_S_max",
             "For WM1 the optimum of the mean of kappa*(Kbar) and the maximum of S occur at different R/r (a compromise is needed)",
-            match arg_k1 {
+            judged(arg_k1.is_some(), match arg_k1 {
                 Some(a) => verdict(!attains.iter().any(|&b| (a - b).abs() <= self.step / 2.0 + 1e-9)),
                 None => Verdict::Inconclusive,
             },
             json!({"argmax_kappa_K_WM1": arg_k1, "S_max_attained_from_to": [attains.first(), attains.last()],
                 "note": "the paper writes 'minimum value of kappa-bar(K1)': with kappa = sigma_min/sigma_max the optimum is the maximum",
-                "rule": "holds iff the argmax of the mean of kappa*(Kbar) is more than half a step from every R/r at which S attains its maximum"}),
+                "rule": "holds iff the argmax of the mean of kappa*(Kbar) is more than half a step from every R/r at which S attains its maximum"})),
         )
     }
 
@@ -672,9 +715,25 @@ fn run(ctx: &Ctx, common: &Common, spec: &PaperClaims) -> Result<StudyOutput, St
     let report = format!(
         "## {name} (paper_claims)\n\nEach claim of the paper under both readings of R, with the numbers behind the verdict (rules in {json_name}).\n\n{md}"
     );
+    // Verdicts drawn from no data are inconclusive, and said.
+    let mut warnings = Vec::new();
+    for reading in ["circumradius", "inradius"] {
+        let ids: Vec<&str> = all
+            .iter()
+            .filter(|c| c.reading == reading && c.evidence.get("no_data").is_some())
+            .map(|c| c.id)
+            .collect();
+        if !ids.is_empty() {
+            warnings.push(format!(
+                "R read as the {reading}: {} claim(s) had no reachable point to be judged on (an empty workspace), so they are inconclusive: {}",
+                ids.len(),
+                ids.join(", ")
+            ));
+        }
+    }
     Ok(StudyOutput {
         agreement: Vec::new(),
-        warnings: Vec::new(),
+        warnings,
         files: vec![json_name, md_name],
         summary,
         report,

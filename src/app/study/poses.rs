@@ -3,7 +3,7 @@
 use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, files};
 use crate::app::eval::{Evaluation, Load, evaluate};
 use crate::app::format::{Mode, ModeDef};
-use crate::app::keys::{Fixed, KeyError, Stiffness, WRENCH_LIMIT, check_list, check_pose, finite_all};
+use crate::app::keys::{Fixed, KeyError, Stiffness, check_list, check_pose, check_wrench};
 use crate::app::output::{Csv, flag, num, write_json};
 use crate::kinematics::design::Design;
 use crate::kinematics::geometry::Pose;
@@ -68,16 +68,8 @@ impl Spec for Poses {
         if let Some(k) = self.k {
             k.check()?;
         }
-        if let Some(w) = self.wrench
-            && !(finite_all(&w.0) && w.iter().all(|v| v.abs() <= WRENCH_LIMIT))
-        {
-            return Err(KeyError::new(
-                "wrench",
-                format!(
-                    "{:?} (expected [F_x, F_y, M_z] in N, N, N·m, each within ±{WRENCH_LIMIT:e})",
-                    w.0
-                ),
-            ));
+        if let Some(w) = self.wrench {
+            check_wrench("wrench", &w.0)?;
         }
         Ok(())
     }

@@ -51,7 +51,7 @@ impl Spec for SimMap {
             no_stroke(Self::KIND, design)?;
         }
         let n = common.map().resolution as f64;
-        self.sim.check(self.k, n * n)
+        self.sim.check(self.k, n * n, "resolution")
     }
 
     fn outputs(&self, common: &Common) -> Vec<String> {

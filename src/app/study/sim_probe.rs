@@ -38,7 +38,7 @@ impl Spec for SimProbe {
 
     fn validate(&self, _: &Common, _: &Design) -> Result<(), KeyError> {
         check_poses(&self.poses)?;
-        self.sim.check(self.k, self.poses.len() as f64)
+        self.sim.check(self.k, self.poses.len() as f64, "poses")
     }
 
     fn outputs(&self, common: &Common) -> Vec<String> {

@@ -7,6 +7,7 @@ use crate::app::format::{Mode, PathDef, TrajectorySettingsDef, TrajectoryStatusD
 use crate::app::keys::{ANGLE_LIMIT, COORDINATE_LIMIT, Fixed, KeyError, Stiffness, check_list, check_pose, sim_key};
 use crate::app::output::{Csv, num, write_json_sorted};
 use crate::kinematics::design::Design;
+use crate::kinematics::error::number;
 use crate::kinematics::geometry::{Pose, angle_diff, normalised_norm};
 use crate::kinematics::mode::WorkingMode;
 use crate::plot::{self, Series};
@@ -201,6 +202,16 @@ impl Spec for SimTrajectory {
                 }
             }
             (_, _, Some(w)) => {
+                if w.len() < 2 {
+                    return Err(KeyError::new(
+                        key,
+                        format!(
+                            "{} {} (expected at least 2 poses to move between)",
+                            w.len(),
+                            if w.len() == 1 { "entry" } else { "entries" }
+                        ),
+                    ));
+                }
                 check_list(key, w.len(), "[x, y, theta]")?;
                 for (i, p) in w.iter().enumerate() {
                     check_pose(key, Some(i), p)?;
@@ -216,6 +227,13 @@ impl Spec for SimTrajectory {
             Err(e @ (SimError::PathUnreachable { .. } | SimError::PathSingular { .. } | SimError::BadPath { .. })) => {
                 Err(KeyError::new(key, e.to_string()))
             }
+            // Too costly with every setting at or below its default cost:
+            // the path is what is long.
+            Err(SimError::BadSettings {
+                field: "path",
+                value,
+                expected,
+            }) => Err(KeyError::new(key, format!("{value} (expected {expected})"))),
             Err(e) => Err(sim_key(e)),
         }
     }
@@ -508,6 +526,40 @@ fn figures(
     Ok(title)
 }
 
+/// Fewer steps than this cannot follow a path (the ramps alone take more).
+const MIN_STEPS: u64 = 10;
+
+/// A simulated pose that never got further from the start than this
+/// fraction of the commanded path's reach did not follow it.
+const MIN_TRAVEL: f64 = 0.5;
+
+/// Warnings for a run that did not move: a path of zero length, too few
+/// steps to follow the path, or a mechanism that stayed behind.
+fn stillness(traj: &Trajectory, settings: &TrajectorySettings) -> Vec<String> {
+    if traj.length == 0.0 {
+        return vec![
+            "the path has zero length (its poses coincide, or the arc sweeps 0 rad): the mechanism was not asked to move"
+                .into(),
+        ];
+    }
+    let mut out = Vec::new();
+    if traj.steps < MIN_STEPS {
+        out.push(format!(
+            "only {} step(s) of dt = {} s for a path of {} s: too few to follow it (expected at least {MIN_STEPS}: lower sim.dt)",
+            traj.steps,
+            number(settings.sim.dt),
+            number(traj.duration)
+        ));
+    }
+    if traj.travel < MIN_TRAVEL * traj.commanded_reach {
+        out.push(format!(
+            "the mechanism did not follow the path: it got at most {:.3e} m from the start, where the commanded pose got {:.3e} m (too soft, too heavy or too slow to respond at this speed: raise k, lower the masses or the speed)",
+            traj.travel, traj.commanded_reach
+        ));
+    }
+    out
+}
+
 fn run(ctx: &Ctx, name: &str, s: &SimTrajectory) -> Result<StudyOutput, StudyError> {
     let mode = s.mode.0;
     let Some(path) = s.path() else {
@@ -580,13 +632,14 @@ fn run(ctx: &Ctx, name: &str, s: &SimTrajectory) -> Result<StudyOutput, StudyErr
             (_, None) => "completed; final assembly mode unknown (no direct-kinematics match)".into(),
         },
     }];
-    let warnings = match traj.status {
+    let mut warnings = match traj.status {
         TrajectoryStatus::Diverged => vec![format!(
             "the run diverged: {}",
             traj.message.clone().unwrap_or_default()
         )],
         TrajectoryStatus::Completed => Vec::new(),
     };
+    warnings.extend(stillness(&traj, &settings));
     Ok(StudyOutput {
         warnings,
         files,

@@ -5,11 +5,12 @@
 use super::figures::{md_images, written};
 use super::probing::{opt, probes, status_cell};
 use super::{Agreement, Common, Ctx, Shared, Spec, StudyError, StudyOutput, design_tag, files};
-use crate::analysis::approach::{Approach, Target, approach, check_walk};
+use crate::analysis::approach::{Approach, Target, approach, check_direction, check_walk};
 use crate::app::format::{Mode, ProbeSettingsDef, ProbeStatusDef, Ser, TargetDef, ser};
-use crate::app::keys::{Fixed, KeyError, OrientationRule, ProbeKeys, Stiffness, check_pose, finite_all};
+use crate::app::keys::{Fixed, KeyError, OrientationRule, ProbeKeys, Stiffness, check_pose, numbers};
 use crate::app::output::{Csv, flag, num, write_json_sorted};
 use crate::kinematics::design::Design;
+use crate::kinematics::error::number;
 use crate::kinematics::geometry::{Pose, Rows, V2, from_rows};
 use crate::kinematics::mode::WorkingMode;
 use crate::plot::{self, Series};
@@ -65,20 +66,15 @@ impl Spec for SingularityApproach {
         orientation: OrientationRule::None,
     };
 
-    fn validate(&self, _: &Common, _: &Design) -> Result<(), KeyError> {
+    fn validate(&self, _: &Common, design: &Design) -> Result<(), KeyError> {
         if let Some(p) = &self.start {
             check_pose("start", None, p)?;
         }
         if !(1..=3).contains(&self.leg) {
             return Err(KeyError::new("leg", format!("{} (expected a leg 1..3)", self.leg)));
         }
-        if let Some(d) = self.direction
-            && !(finite_all(&d.0) && d[0].hypot(d[1]) > 0.0)
-        {
-            return Err(KeyError::new(
-                "direction",
-                format!("{:?} (expected a non-zero finite [dx, dy])", d.0),
-            ));
+        if let Some(d) = self.direction {
+            check_direction(d.0).map_err(|m| KeyError::new("direction", m))?;
         }
         check_walk(self.kappa_min, self.per_decade).map_err(|m| {
             let key = if m.starts_with("kappa_min") {
@@ -90,8 +86,15 @@ impl Spec for SingularityApproach {
         })?;
         // Two walks, each at most per_decade points per decade of kappa
         // from 1 down to kappa_min.
-        let points = 2.0 * (self.per_decade as f64 * (1.0 / self.kappa_min).log10()).ceil() + 2.0;
-        self.sim.check(self.k, points)
+        let decades = (1.0 / self.kappa_min).log10();
+        let points = 2.0 * (self.per_decade as f64 * decades).ceil() + 2.0;
+        let count = if self.per_decade as f64 / default_per_decade() as f64 >= decades / 4.0 {
+            "per_decade"
+        } else {
+            "kappa_min"
+        };
+        self.sim.check(self.k, points, count)?;
+        self.check_start(design)
     }
 
     fn outputs(&self, common: &Common) -> Vec<String> {
@@ -237,15 +240,85 @@ struct ApproachFile<'a> {
     walks: Vec<&'a WalkRecord<'a>>,
 }
 
+impl SingularityApproach {
+    /// The start pose: the one given, or the best-conditioned pose of the
+    /// mode (None: the mode has no reachable pose in this design).
+    fn start_pose(&self, d: &Design) -> Option<Pose> {
+        match self.start {
+            Some(p) => Some(Pose::new(p[0], p[1], p[2])),
+            None => d.best_conditioned(self.mode.0).map(|b| b.pose),
+        }
+    }
+
+    /// What `run` depends on that the input decides: a given start must be
+    /// reachable, well enough conditioned to walk down from, and at least
+    /// one of the two walks must be buildable from it (or from the default
+    /// start). A design whose mode has no pose at all is left to `run`,
+    /// which warns.
+    fn check_start(&self, d: &Design) -> Result<(), KeyError> {
+        let mode = self.mode.0;
+        if let Some(p) = self.start {
+            let pose = Pose::new(p[0], p[1], p[2]);
+            let j = d.jacobians_at(pose, mode).ok_or_else(|| {
+                let why = d
+                    .inverse(pose, mode)
+                    .err()
+                    .map_or_else(String::new, |e| format!(": {e}"));
+                KeyError::new(
+                    "start",
+                    format!(
+                        "{} is not reachable in {mode}{why} (expected a pose of the workspace to walk from)",
+                        numbers(&p.0)
+                    ),
+                )
+            })?;
+            let kappa = j.kappas()[2];
+            if kappa.is_nan() || kappa <= self.kappa_min {
+                return Err(KeyError::new(
+                    "start",
+                    format!(
+                        "{}: kappa(Kbar) there is {kappa:.3e}, not above kappa_min = {} (expected a pose better conditioned than where the walks stop; a singular pose has kappa 0)",
+                        numbers(&p.0),
+                        number(self.kappa_min)
+                    ),
+                ));
+            }
+        }
+        let Some(start) = self.start_pose(d) else {
+            return Ok(());
+        };
+        let (walks, failed) = walks_from(d, self, start);
+        if walks.is_empty() {
+            let why: Vec<String> = failed.iter().map(|(n, e)| format!("{n}: {e}")).collect();
+            let from = match self.start {
+                Some(p) => numbers(&p.0),
+                None => format!(
+                    "the default start ({}, the best-conditioned pose of {mode})",
+                    numbers(&[start.x, start.y, start.theta])
+                ),
+            };
+            return Err(KeyError::new(
+                "start",
+                format!(
+                    "no walk can be built from {from} ({}; expected a start from which at least one walk reaches its singularity)",
+                    why.join("; ")
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The walks that could be built, each with its name.
 type Walks = Vec<(String, Approach)>;
 
 /// A growth quantity and its fitted slopes, analytic and simulated.
 type Growth = (&'static str, Option<f64>, Option<f64>);
 
-/// The walks asked for (a walk that cannot be built is reported with its
-/// reason, and the other still runs).
-fn build_walks(d: &Design, s: &SingularityApproach, start: Pose) -> Result<(Walks, Vec<(String, String)>), StudyError> {
+/// The walks asked for, and those that cannot be built with the reason (a
+/// walk that cannot be built is reported, and the other still runs; that
+/// one can be built is checked by `validate`).
+fn walks_from(d: &Design, s: &SingularityApproach, start: Pose) -> (Walks, Vec<(String, String)>) {
     let mode = s.mode.0;
     let mut walks: Vec<(String, Approach)> = Vec::new();
     let mut failed: Vec<(String, String)> = Vec::new();
@@ -258,14 +331,7 @@ fn build_walks(d: &Design, s: &SingularityApproach, start: Pose) -> Result<(Walk
             Err(e) => failed.push((name, e.to_string())),
         }
     }
-    if walks.is_empty() {
-        let why: Vec<String> = failed.iter().map(|(n, e)| format!("{n}: {e}")).collect();
-        return Err(StudyError::Invalid(format!(
-            "no walk could be built ({})",
-            why.join("; ")
-        )));
-    }
-    Ok((walks, failed))
+    (walks, failed)
 }
 
 /// The growth quantities of every probe of a walk.
@@ -665,20 +731,66 @@ const CSV_HEADER: [&str; 24] = [
     "status",
 ];
 
+/// The outcome of a study whose mode has no reachable pose to start from
+/// (the design's workspace is empty in it): nothing to walk, said as a
+/// warning; the files record the settings and the reason.
+fn no_start(
+    ctx: &Ctx,
+    name: &str,
+    s: &SingularityApproach,
+    settings: &ProbeSettings,
+) -> Result<StudyOutput, StudyError> {
+    let mode = s.mode.0;
+    let why = format!(
+        "no reachable pose in {mode} to start from (the default start is the best-conditioned pose of the mode): no walk was built"
+    );
+    let csv_name = format!("{name}.csv");
+    Csv::new(&CSV_HEADER).write(&ctx.dir.join(&csv_name))?;
+    let json_name = format!("{name}.json");
+    let names = ["parallel".to_string(), format!("serial_leg{}", s.leg)];
+    let failed: Vec<FailedWalk> = names
+        .iter()
+        .map(|n| FailedWalk {
+            approach: n,
+            error: &why,
+        })
+        .collect();
+    write_json_sorted(
+        &ctx.dir.join(&json_name),
+        &ApproachFile {
+            mode: s.mode,
+            k: s.k.values(),
+            settings,
+            walks: Vec::new(),
+            failed_walks: failed,
+        },
+    )?;
+    Ok(StudyOutput {
+        warnings: vec![why.clone()],
+        files: vec![csv_name, json_name],
+        summary: "no walk: no start pose".into(),
+        report: format!("## {name} (singularity_approach)\n\n**No walk:** {why}.\n"),
+        agreement: Vec::new(),
+    })
+}
+
 fn run(ctx: &Ctx, name: &str, s: &SingularityApproach) -> Result<StudyOutput, StudyError> {
     let d = ctx.design;
     let mode = s.mode.0;
     let k = s.k.values();
     let settings = s.sim.settings(k);
-    let start = match s.start {
-        Some(p) => Pose::new(p[0], p[1], p[2]),
-        None => {
-            d.best_conditioned(mode)
-                .ok_or_else(|| StudyError::Invalid(format!("no reachable pose found in {mode}")))?
-                .pose
-        }
+    let Some(start) = s.start_pose(d) else {
+        return no_start(ctx, name, s, &settings);
     };
-    let (walks, failed) = build_walks(d, s, start)?;
+    let (walks, failed) = walks_from(d, s, start);
+    if walks.is_empty() {
+        // `validate` refuses this; kept as a failure, not a silent success.
+        let why: Vec<String> = failed.iter().map(|(n, e)| format!("{n}: {e}")).collect();
+        return Err(StudyError::Invalid(format!(
+            "no walk could be built ({})",
+            why.join("; ")
+        )));
+    }
     let results: Vec<Vec<ProbeResult>> = walks
         .iter()
         .map(|(walk_name, walk)| {

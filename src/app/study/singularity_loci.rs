@@ -7,6 +7,8 @@ use crate::analysis::loci::loci_curves;
 use crate::app::format::Mode;
 use crate::app::keys::{MAX_RESOLUTION, MapRule, OrientationRule};
 use crate::app::output::{Csv, num};
+use crate::kinematics::error::number;
+use crate::kinematics::geometry::Pose;
 use crate::kinematics::mode::WorkingMode;
 use crate::plot;
 use serde::Deserialize;
@@ -77,9 +79,27 @@ impl Spec for SingularityLoci {
             "## {name} (singularity_loci)\n\nParallel (det A = 0) and serial (m_i = 0) singularity curves at a fixed orientation (the paper's Figs 2-3 describe them).\n\n{}",
             md_images(&files, &title)
         );
+        // Curves need reachable cells: a box that misses the workspace, or
+        // an empty workspace, gives none, and that is said.
+        let reachable = (0..grid.len()).any(|c| {
+            let (x, y) = grid.centre(c % grid.nx, c / grid.nx);
+            ctx.design.inverse(Pose::new(x, y, theta), mode).is_ok()
+        });
+        let warnings = if reachable {
+            Vec::new()
+        } else {
+            vec![format!(
+                "{mode}: no reachable cell in the box [{}, {}] × [{}, {}] m at theta = {} rad, so there is no curve to draw",
+                number(grid.x0),
+                number(grid.x1),
+                number(grid.y0),
+                number(grid.y1),
+                number(theta)
+            )]
+        };
         Ok(StudyOutput {
             agreement: Vec::new(),
-            warnings: Vec::new(),
+            warnings,
             summary: counts.join("; "),
             files,
             report,

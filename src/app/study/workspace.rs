@@ -56,11 +56,9 @@ impl Spec for Workspace {
         write_json(&ctx.dir.join(&json_name), &out)?;
         Ok(StudyOutput {
             agreement: Vec::new(),
-            warnings: if poly.is_empty() {
-                vec!["the workspace is empty: no point is reachable with these r, l and rail offset".into()]
-            } else {
-                Vec::new()
-            },
+            // The run's own warning when the study's design is the
+            // scenario's (it is not said twice).
+            warnings: crate::app::run::design_warnings(ctx.design),
             files: vec![csv_name, json_name],
             summary: format!("S = {s:.6} m², a polygon of {} vertices", poly.len()),
             report: format!(
