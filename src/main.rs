@@ -8,9 +8,9 @@ use isoloci::analysis::grid::Matrix;
 use isoloci::analysis::maps::{Search, global_indices};
 use isoloci::app::eval::{Load, evaluate};
 use isoloci::app::format::{AssemblyOut, IndicesDef, MatrixKey, Mode, ser};
-use isoloci::app::keys::{ANGLE_LIMIT, COORDINATE_LIMIT, MAX_RESOLUTION, WRENCH_LIMIT};
+use isoloci::app::keys::{self, ANGLE_LIMIT, MAX_RESOLUTION};
 use isoloci::app::progress::Bar;
-use isoloci::app::run::{Event, RunError, RunOptions, default_out_dir};
+use isoloci::app::run::{Event, RunError, RunOptions, default_out_dir, design_warnings};
 use isoloci::app::scenario::{Scenario, load_design};
 use isoloci::app::text;
 use isoloci::kinematics::workspace::exact_area;
@@ -37,11 +37,14 @@ enum Command {
         /// TOML file with a [design] or [mechanism] table (a scenario file works).
         #[arg(long)]
         design: PathBuf,
+        /// The design to take from a file with named designs ([designs.NAME] or [mechanisms.NAME]).
+        #[arg(long)]
+        name: Option<String>,
         /// Pose X,Y,THETA (m, m, rad).
         #[arg(long, value_parser = pose, allow_hyphen_values = true)]
         pose: [f64; 3],
         /// Working mode 1..8 (1 for a 3-RPR).
-        #[arg(long, value_parser = mode)]
+        #[arg(long, value_parser = mode, allow_hyphen_values = true)]
         mode: WorkingMode,
         /// Actuator stiffness K or K1,K2,K3 (N/m, or N·m/rad for a 3-RRR), for the compliance.
         #[arg(long, value_parser = stiffness, allow_hyphen_values = true)]
@@ -55,9 +58,12 @@ enum Command {
     },
     /// Direct kinematics: every assembly mode for given joint coordinates.
     Dk {
-        /// TOML file with a [design] or [mechanism] table.
+        /// TOML file with a [design] or [mechanism] table (a scenario file works).
         #[arg(long)]
         design: PathBuf,
+        /// The design to take from a file with named designs ([designs.NAME] or [mechanisms.NAME]).
+        #[arg(long)]
+        name: Option<String>,
         /// Joint coordinates Q1,Q2,Q3 (m, or rad for a 3-RRR; --rho is the same).
         #[arg(long, visible_alias = "rho", value_parser = joints, allow_hyphen_values = true)]
         q: [f64; 3],
@@ -68,23 +74,26 @@ enum Command {
     /// Global indices of one matrix and mode: workspace area S, the mean of
     /// kappa* over S and the mean of kappa over (x, y, theta).
     Indices {
-        /// TOML file with a [design] or [mechanism] table.
+        /// TOML file with a [design] or [mechanism] table (a scenario file works).
         #[arg(long)]
         design: PathBuf,
-        /// Matrix: A (Abar), B or K (Kbar).
+        /// The design to take from a file with named designs ([designs.NAME] or [mechanisms.NAME]).
+        #[arg(long)]
+        name: Option<String>,
+        /// Matrix: A (Abar), B or K (Kbar), as a scenario's `matrix`.
         #[arg(long, value_parser = matrix)]
         matrix: Matrix,
         /// Working mode 1..8 (1 for a 3-RPR).
-        #[arg(long, value_parser = mode)]
+        #[arg(long, value_parser = mode, allow_hyphen_values = true)]
         mode: WorkingMode,
         /// Cells per side of the grid.
-        #[arg(long, default_value_t = 101, value_parser = clap::value_parser!(u32).range(2..=MAX_RESOLUTION as i64))]
+        #[arg(long, default_value_t = 101, allow_hyphen_values = true, value_parser = clap::value_parser!(u32).range(2..=MAX_RESOLUTION as i64))]
         resolution: u32,
         /// Also compute at twice the resolution and report the change.
         #[arg(long)]
         convergence: bool,
         /// Worker threads, 1..256 (default: all cores; results are the same).
-        #[arg(long, value_parser = clap::value_parser!(u16).range(1..=MAX_THREADS as i64))]
+        #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(u16).range(1..=MAX_THREADS as i64))]
         threads: Option<u16>,
         /// Print JSON instead of text.
         #[arg(long)]
@@ -107,7 +116,7 @@ enum Command {
         quiet: bool,
         /// Worker threads for maps, sweeps and probes, 1..256 (default: all
         /// cores; results are the same whatever the number).
-        #[arg(long, value_parser = clap::value_parser!(u16).range(1..=MAX_THREADS as i64))]
+        #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(u16).range(1..=MAX_THREADS as i64))]
         threads: Option<u16>,
     },
 }
@@ -128,67 +137,56 @@ fn triple(s: &str) -> Result<[f64; 3], String> {
     Ok(out)
 }
 
-/// A pose X,Y,THETA within the stated ranges.
+/// A pose X,Y,THETA: the rule of a scenario's poses.
 fn pose(s: &str) -> Result<[f64; 3], String> {
     let p = triple(s)?;
-    if p[0].abs() <= COORDINATE_LIMIT && p[1].abs() <= COORDINATE_LIMIT && p[2].abs() <= ANGLE_LIMIT {
-        Ok(p)
-    } else {
-        Err(format!(
-            "{s:?}: expected |x|, |y| <= {COORDINATE_LIMIT:e} m and |theta| <= {ANGLE_LIMIT:e} rad"
-        ))
-    }
+    keys::check_pose("--pose", None, &p).map_err(|e| e.message)?;
+    Ok(p)
 }
 
-/// Joint coordinates R1,R2,R3 within the stated range.
+/// Joint coordinates Q1,Q2,Q3: the rule of a scenario's `q` for lengths
+/// (the widest); `dk` checks a 3-RRR's angles once the design is known.
 fn joints(s: &str) -> Result<[f64; 3], String> {
     let q = triple(s)?;
-    if q.iter().all(|v| v.abs() <= COORDINATE_LIMIT) {
-        Ok(q)
-    } else {
-        Err(format!(
-            "{s:?}: expected joint coordinates within ±{COORDINATE_LIMIT:e} m"
-        ))
-    }
+    keys::check_joints("--q", None, &q, isoloci::Family::Prr).map_err(|e| e.message)?;
+    Ok(q)
 }
 
-/// A wrench FX,FY,MZ within the stated range.
+/// A wrench FX,FY,MZ: the rule of a scenario's `wrench`.
 fn wrench(s: &str) -> Result<[f64; 3], String> {
     let w = triple(s)?;
-    if w.iter().all(|v| v.abs() <= WRENCH_LIMIT) {
-        Ok(w)
-    } else {
-        Err(format!(
-            "{s:?}: expected each component within ±{WRENCH_LIMIT:e} (N, N, N·m)"
-        ))
-    }
+    keys::check_wrench("--wrench", &w).map_err(|e| e.message)?;
+    Ok(w)
 }
 
+/// A stiffness K or K1,K2,K3: the rule of a scenario's `k`.
 fn stiffness(s: &str) -> Result<[f64; 3], String> {
     let k = if s.contains(',') {
-        triple(s)?
+        let parts = s.split(',').count();
+        if parts != 3 {
+            return Err(format!(
+                "expected one stiffness or three (K or K1,K2,K3, in N/m), got {parts} values in {s:?}"
+            ));
+        }
+        keys::Stiffness::Three(triple(s)?)
     } else {
-        let v: f64 = s
-            .parse()
-            .map_err(|_| format!("expected a stiffness K or K1,K2,K3 in N/m (N·m/rad for a 3-RRR), got {s:?}"))?;
-        [v; 3]
+        keys::Stiffness::One(s.trim().parse().map_err(|_| {
+            format!("expected one stiffness or three (K or K1,K2,K3, in N/m, or N·m/rad for a 3-RRR), got {s:?}")
+        })?)
     };
-    let (lo, hi) = isoloci::sim::LIMITS.k;
-    if k.iter().all(|v| v.is_finite() && *v >= lo && *v <= hi) {
-        Ok(k)
-    } else {
-        Err(format!(
-            "stiffnesses must lie in [{lo:e}, {hi:e}] N/m (or N·m/rad), got {s:?}"
-        ))
-    }
+    k.check().map_err(|e| e.message)?;
+    Ok(k.values())
 }
 
+/// A matrix as a scenario's `matrix` names it.
 fn matrix(s: &str) -> Result<Matrix, String> {
     match s {
-        "A" | "Abar" => Ok(Matrix::A),
+        "A" => Ok(Matrix::A),
         "B" => Ok(Matrix::B),
-        "K" | "Kbar" => Ok(Matrix::K),
-        _ => Err(format!("expected a matrix A, B or K, got {s:?}")),
+        "K" => Ok(Matrix::K),
+        _ => Err(format!(
+            "expected A, B or K (the scenario key matrix's spelling: A for Abar, K for Kbar), got {s:?}"
+        )),
     }
 }
 
@@ -220,7 +218,16 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    match execute(cli.command) {
+    let outcome = execute(cli.command);
+    if outcome.is_err() && isoloci::app::output::interrupted() {
+        // A signal is removing the unfinished results, which is what made
+        // this fail (a file vanished under a worker): the handler says so
+        // and ends the process.
+        loop {
+            std::thread::park();
+        }
+    }
+    match outcome {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(e)) => {
             eprintln!("error: {e:#}");
@@ -243,19 +250,22 @@ fn execute(cmd: Command) -> Result<(), Failure> {
     match cmd {
         Command::Eval {
             design,
+            name,
             pose,
             mode,
             k,
             wrench,
             json: as_json,
-        } => eval(&design, pose, mode, Load { k, wrench }, as_json),
+        } => eval((&design, name.as_deref()), pose, mode, Load { k, wrench }, as_json),
         Command::Dk {
             design,
+            name,
             q,
             json: as_json,
-        } => dk(&design, q, as_json),
+        } => dk((&design, name.as_deref()), q, as_json),
         Command::Indices {
             design,
+            name,
             matrix,
             mode,
             resolution,
@@ -263,7 +273,7 @@ fn execute(cmd: Command) -> Result<(), Failure> {
             threads,
             json: as_json,
         } => indices(
-            &design,
+            (&design, name.as_deref()),
             matrix,
             mode,
             resolution as usize,
@@ -302,8 +312,11 @@ fn family_mode(d: &isoloci::Design, mode: WorkingMode) -> Result<(), Failure> {
     }
 }
 
-fn eval(design: &Path, pose: [f64; 3], mode: WorkingMode, load: Load, as_json: bool) -> Result<(), Failure> {
-    let d = load_design(design).map_err(input)?;
+/// `--design FILE` and `--name NAME`.
+type DesignArg<'a> = (&'a Path, Option<&'a str>);
+
+fn eval(design: DesignArg, pose: [f64; 3], mode: WorkingMode, load: Load, as_json: bool) -> Result<(), Failure> {
+    let d = load_design(design.0, design.1).map_err(input)?;
     family_mode(&d, mode)?;
     let pose = Pose::new(pose[0], pose[1], pose[2]);
     match evaluate(&d, pose, mode, Some(load)) {
@@ -318,8 +331,8 @@ fn eval(design: &Path, pose: [f64; 3], mode: WorkingMode, load: Load, as_json: b
     Ok(())
 }
 
-fn dk(design: &Path, rho: [f64; 3], as_json: bool) -> Result<(), Failure> {
-    let d = load_design(design).map_err(input)?;
+fn dk(design: DesignArg, rho: [f64; 3], as_json: bool) -> Result<(), Failure> {
+    let d = load_design(design.0, design.1).map_err(input)?;
     let family = d.family();
     if family == isoloci::Family::Rrr && !rho.iter().all(|v| v.abs() <= ANGLE_LIMIT) {
         return Err(input(anyhow!(
@@ -343,7 +356,7 @@ fn dk(design: &Path, rho: [f64; 3], as_json: bool) -> Result<(), Failure> {
 }
 
 fn indices(
-    design: &Path,
+    design: DesignArg,
     matrix: Matrix,
     mode: WorkingMode,
     n: usize,
@@ -351,26 +364,49 @@ fn indices(
     threads: Option<u16>,
     as_json: bool,
 ) -> Result<(), Failure> {
-    let d = load_design(design).map_err(input)?;
+    let d = load_design(design.0, design.1).map_err(input)?;
     family_mode(&d, mode)?;
+    if convergence && 2 * n > MAX_RESOLUTION {
+        return Err(Failure::Input(anyhow!(
+            "--resolution {n} with --convergence: the check computes a {0} × {0} grid (expected --resolution at most {1}, so that it stays within {MAX_RESOLUTION} × {MAX_RESOLUTION} cells)",
+            2 * n,
+            MAX_RESOLUTION / 2
+        )));
+    }
     let search = Search::default();
     let par = pool(threads)?;
     let at = |n: usize| {
         global_indices(&d, matrix, mode, n, &search, &par, &|_| {})
-            .map_err(|e| Failure::Input(anyhow!(e).context(design.display().to_string())))
+            .map_err(|e| Failure::Input(anyhow!(e).context(design.0.display().to_string())))
     };
     let first = at(n)?;
     let second = if convergence { Some(at(2 * n)?) } else { None };
     let s_exact = exact_area(&d);
+    // The estimate where S is not a polygon, as the global_indices study.
+    let estimate = s_exact.is_none().then(|| {
+        isoloci::kinematics::workspace::area_estimate(&d, mode, isoloci::kinematics::workspace::AREA_TOLERANCE)
+    });
+    // A degenerate result is a warning on stderr, as `run` says it.
+    let mut warnings = design_warnings(None, &d);
+    if warnings.is_empty() && !first.kappa_mean.is_finite() {
+        warnings.push(format!(
+            "no cell of the {n} × {n} grid is reachable in {mode}: the mean of kappa* is undefined (NaN; null in JSON)"
+        ));
+    }
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
     if as_json {
         json(&serde_json::json!({
             "matrix": MatrixKey(matrix), "mode": Mode(mode), "S_exact": s_exact,
+            "S": estimate.map(|e| e.area), "S_error": estimate.map(|e| e.error),
             "at": ser::<IndicesDef, _>(&first), "at_double": second.as_ref().map(ser::<IndicesDef, _>),
             "change_kappa_mean": second.map(|s| s.kappa_mean - first.kappa_mean),
             "change_kappa_mean_xyt": second.map(|s| s.kappa_mean_xyt - first.kappa_mean_xyt),
         }))
     } else {
-        print!("{}", text::indices(&d, matrix, mode, s_exact, &first, second.as_ref()));
+        let s = s_exact.map(|s| (s, None)).or(estimate.map(|e| (e.area, Some(e.error))));
+        print!("{}", text::indices(&d, matrix, mode, s, &first, second.as_ref()));
         Ok(())
     }
 }
@@ -413,6 +449,7 @@ fn run(file: &Path, out: Option<PathBuf>, quiet: bool, threads: Option<u16>) -> 
     let summary = isoloci::app::run::run(&s, &out, &options, |event| match event {
         // Start-up notes (stale folders of killed runs) are said even when quiet.
         Event::Note(note) => eprintln!("note: {note}"),
+        Event::Warning(w) => eprintln!("warning: {w}"),
         Event::Study { index, of, name } if !quiet => eprintln!("[{index}/{of}] {name}"),
         Event::Study { .. } => {}
     })
@@ -436,6 +473,12 @@ fn run(file: &Path, out: Option<PathBuf>, quiet: bool, threads: Option<u16>) -> 
     }
     if !quiet {
         eprintln!("results in {}", out.display());
+    }
+    if let Some(sig) = isoloci::app::output::late_signal() {
+        eprintln!(
+            "note: interrupted (signal {sig}) after the results were written to {}: they are complete",
+            out.display()
+        );
     }
     Ok(())
 }

@@ -272,7 +272,7 @@ fn scenario_cases() -> Vec<(&'static str, String, Vec<&'static str>)> {
         (
             "map too costly",
             map("resolution = 4001\nsamples = 100000\n"),
-            vec!["study[1].resolution", "orientations"],
+            vec!["study[1].samples", "orientations"],
         ),
         (
             "box huge",
@@ -335,7 +335,7 @@ fn scenario_cases() -> Vec<(&'static str, String, Vec<&'static str>)> {
         (
             "omega 0",
             probe("k = 1e4\nsim = { omega = 0.0 }\n"),
-            vec!["study[1].sim", "omega = 0"],
+            vec!["study[1].sim.omega: 0 (expected"],
         ),
         (
             "max_steps huge",
@@ -345,12 +345,12 @@ fn scenario_cases() -> Vec<(&'static str, String, Vec<&'static str>)> {
         (
             "tolerance tiny",
             probe("k = 1e4\nsim = { tolerance = 1e-300 }\n"),
-            vec!["study[1].sim", "tolerance = 1e-300"],
+            vec!["study[1].sim.tolerance: 1e-300 (expected"],
         ),
         (
             "dt 0",
             probe("k = 1e4\nsim = { dt = 0.0 }\n"),
-            vec!["study[1].sim", "dt = 0"],
+            vec!["study[1].sim.dt: 0 (expected"],
         ),
         (
             "unknown sim key",
@@ -365,14 +365,18 @@ fn scenario_cases() -> Vec<(&'static str, String, Vec<&'static str>)> {
         (
             "ramp_time 0",
             traj("sim = { ramp_time = 0.0 }\n"),
-            vec!["study[1].sim", "ramp_time = 0"],
+            vec!["study[1].sim.ramp_time: 0 (expected"],
         ),
         ("speed tiny", traj("speed = 1e-12\n"), vec!["study[1].speed"]),
-        ("too many steps", traj("speed = 1e-8\n"), vec!["steps"]),
+        (
+            "too many steps",
+            traj("speed = 1e-8\n"),
+            vec!["study[1].speed", "steps", "solver units"],
+        ),
         (
             "record_every 0",
             traj("sim = { record_every = 0 }\n"),
-            vec!["study[1].sim", "record_every = 0"],
+            vec!["study[1].sim.record_every: 0 (expected"],
         ),
         (
             "two paths",
@@ -406,6 +410,129 @@ fn scenario_cases() -> Vec<(&'static str, String, Vec<&'static str>)> {
             "sim_map resolution",
             format!("{DESIGN}[[study]]\nname = \"s\"\nkind = \"sim_map\"\nmode = 1\nk = 1e4\nresolution = 500\n"),
             vec!["study[1].resolution", "one probe per cell"],
+        ),
+        // The simulation work counts the solver's work per step, for probes
+        // and trajectories alike, and names the key that made it large.
+        (
+            "sim_map solver too costly",
+            format!(
+                "{DESIGN}[[study]]\nname = \"s\"\nkind = \"sim_map\"\nmode = 1\nk = 1e4\nresolution = 25\nsim = {{ pgs_iterations = 1024 }}\n"
+            ),
+            vec!["study[1].sim.pgs_iterations", "solver units", "4e9"],
+        ),
+        (
+            "sim_map too many probes",
+            format!("{DESIGN}[[study]]\nname = \"s\"\nkind = \"sim_map\"\nmode = 1\nk = 1e4\nresolution = 60\n"),
+            vec!["study[1].resolution", "3600 probes", "solver units"],
+        ),
+        (
+            "trajectory solver too costly",
+            traj("sim = { substeps = 64, pgs_iterations = 1024, hold = 1000.0 }\n"),
+            vec!["study[1].sim.hold", "solver units", "4e9"],
+        ),
+        (
+            "trajectory rows",
+            traj("sim = { hold = 2000.0 }\n"),
+            vec!["study[1].sim.record_every", "1000000 recorded rows"],
+        ),
+        // check refuses what run would fail on.
+        (
+            "calm_steps above max_steps",
+            probe("k = 1e4\nsim = { calm_steps = 1000, max_steps = 10 }\n"),
+            vec!["study[1].sim.calm_steps", "at most max_steps = 10"],
+        ),
+        (
+            "tolerance below the rounding floor",
+            probe("k = 1e4\nsim = { tolerance = 1e-12 }\n"),
+            vec!["study[1].sim.tolerance", "eps/amplitude = 2.2e-10"],
+        ),
+        (
+            "slider mass",
+            traj("sim = { slider_mass = 0.0 }\n"),
+            vec!["study[1].sim.slider_mass: 0 (expected a value in [1e-12, 1e6] kg)"],
+        ),
+        (
+            "start unreachable",
+            approach("start = [5.0, 5.0, 0.0]\n"),
+            vec!["study[1].start", "[5, 5, 0] is not reachable in WM1"],
+        ),
+        (
+            "start singular",
+            approach("start = [0.0, 2.0, 0.0]\n"),
+            vec!["study[1].start", "not above kappa_min"],
+        ),
+        (
+            "direction huge",
+            approach("direction = [1e300, 1e300]\n"),
+            vec!["study[1].direction", "[1e300, 1e300]", "<= 1e6"],
+        ),
+        (
+            "direction tiny",
+            approach("direction = [1e-200, 0.0]\n"),
+            vec!["study[1].direction", "[1e-200, 0]", ">= 1e-6"],
+        ),
+        (
+            "one waypoint",
+            format!(
+                "{DESIGN}[[study]]\nname = \"t\"\nkind = \"sim_trajectory\"\nmode = 1\nwaypoints = [[0.0, 0.0, 0.0]]\n"
+            ),
+            vec!["study[1].waypoints", "1 entry", "at least 2 poses"],
+        ),
+        (
+            "theta_deg huge",
+            format!(
+                "{DESIGN}[[study]]\nname = \"f\"\nkind = \"fixed_orientation_map\"\nmatrix = \"A\"\nmode = 1\ntheta_deg = 6e7\n"
+            ),
+            vec!["s.toml:10:", "study[1].theta_deg: 60000000", "5.7e7"],
+        ),
+        // Names: `report` for any kind, case, and names checked first.
+        (
+            "study named report without a report file",
+            format!("{DESIGN}[[study]]\nname = \"report\"\nkind = \"workspace\"\n"),
+            vec!["s.toml:6:", "study[1].name", "report.md"],
+        ),
+        (
+            "study named Summary",
+            format!("{DESIGN}[[study]]\nname = \"Summary\"\nkind = \"isotropy\"\n"),
+            vec!["study[1].name", "summary.json"],
+        ),
+        (
+            "names differing in case",
+            format!(
+                "{DESIGN}[[study]]\nname = \"A\"\nkind = \"isotropy\"\n[[study]]\nname = \"a\"\nkind = \"isotropy\"\n"
+            ),
+            vec!["s.toml:9:", "study[2].name", "whatever their case"],
+        ),
+        (
+            "files differing in case",
+            format!(
+                "{DESIGN}[[study]]\nname = \"a\"\nkind = \"kappa_map_panels\"\nmatrix = \"K\"\nresolution = 5\n[[study]]\nname = \"A_WM1\"\nkind = \"kappa_map\"\nmatrix = \"K\"\nmode = 1\nresolution = 5\n"
+            ),
+            vec!["study[2].name", "A_WM1.csv", "whatever the case"],
+        ),
+        (
+            "a bad name before a later bad key",
+            format!(
+                "{DESIGN}[[study]]\nname = \"a b\"\nkind = \"isotropy\"\n[[study]]\nname = \"m\"\nkind = \"kappa_map\"\nmatrix = \"K\"\nmode = 1\nresolution = 1\n"
+            ),
+            vec!["s.toml:6:", "study[1].name"],
+        ),
+        (
+            "convergence grid",
+            format!(
+                "{DESIGN}[[study]]\nname = \"g\"\nkind = \"global_indices\"\nmatrix = \"K\"\nmode = 1\nresolution = 2001\nconvergence = true\n"
+            ),
+            vec!["study[1].resolution", "4002 × 4002"],
+        ),
+        (
+            "claims grid",
+            format!("{DESIGN}[[study]]\nname = \"c\"\nkind = \"paper_claims\"\nresolution = 2001\n"),
+            vec!["study[1].resolution", "4002 × 4002"],
+        ),
+        (
+            "map samples too costly",
+            map("resolution = 1001\nsamples = 2000\n"),
+            vec!["study[1].samples", "orientations", "1.5e9"],
         ),
     ]
 }
@@ -676,4 +803,319 @@ fn interrupted_runs_leave_no_staging_folder_and_killed_ones_are_cleaned_up() {
         std::fs::read_to_string(d.join(".out.partial-999999/mine")).unwrap(),
         "mine"
     );
+}
+
+/// A scenario that runs in well under a second.
+#[cfg(unix)]
+const QUICK: &str = "[design]\nr = 1.0\nl = 2.0\nR = 2.0\n[[study]]\nname = \"p\"\nkind = \"poses\"\nposes = [[0.0, 0.0, 0.0]]\nmodes = [1]\n";
+
+#[cfg(unix)]
+#[test]
+fn marked_folders_holding_links_or_read_only_are_refused_before_any_work() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("s.toml"), QUICK).unwrap();
+    std::fs::write(d.join("victim.txt"), "mine").unwrap();
+    expect(d, &["run", "s.toml", "--out", "md", "-q"], 0, &[]);
+    // A symbolic link put in place of a listed file is the user's: refused,
+    // like a folder in its place, and left as it is.
+    std::fs::remove_file(d.join("md/p.csv")).unwrap();
+    std::os::unix::fs::symlink("../victim.txt", d.join("md/p.csv")).unwrap();
+    expect(
+        d,
+        &["run", "s.toml", "--out", "md"],
+        2,
+        &["--out", "md", "p.csv, a symbolic link"],
+    );
+    assert!(
+        std::fs::symlink_metadata(d.join("md/p.csv"))
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert_eq!(std::fs::read_to_string(d.join("victim.txt")).unwrap(), "mine");
+    // A read-only results folder cannot be replaced: refused up front, not
+    // replaced with a leftover that blocks every later run.
+    expect(d, &["run", "s.toml", "--out", "ro", "-q"], 0, &[]);
+    std::fs::set_permissions(d.join("ro"), std::fs::Permissions::from_mode(0o555)).unwrap();
+    expect(d, &["run", "s.toml", "--out", "ro"], 2, &["--out", "ro", "read-only"]);
+    std::fs::set_permissions(d.join("ro"), std::fs::Permissions::from_mode(0o755)).unwrap();
+    expect(d, &["run", "s.toml", "--out", "ro", "-q"], 0, &[]);
+    assert!(leftovers(d, ".ro.").is_empty(), "{:?}", leftovers(d, ".ro."));
+    // A marker isoloci did not write is said as such.
+    std::fs::write(d.join("ro/.isoloci-results"), "hello\n").unwrap();
+    expect(
+        d,
+        &["run", "s.toml", "--out", "ro"],
+        2,
+        &["not a marker isoloci wrote (bad header)"],
+    );
+}
+
+/// `args` run as the unprivileged user `nobody` (root may write anywhere),
+/// or None when that cannot be arranged.
+#[cfg(unix)]
+fn as_nobody(dir: &Path, args: &[&str]) -> Option<std::process::Output> {
+    let bin = assert_cmd::cargo::cargo_bin("isoloci");
+    let root = std::process::Command::new("id").arg("-u").output().ok()?;
+    let mut cmd = if String::from_utf8_lossy(&root.stdout).trim() == "0" {
+        let mut c = std::process::Command::new("setpriv");
+        c.args(["--reuid=65534", "--regid=65534", "--clear-groups"]).arg(&bin);
+        c
+    } else {
+        std::process::Command::new(&bin)
+    };
+    let out = cmd.current_dir(dir).args(args).output().ok()?;
+    // setpriv missing or not permitted: nothing was run.
+    let err = String::from_utf8_lossy(&out.stderr);
+    (!err.contains("setpriv:")).then_some(out)
+}
+
+#[cfg(unix)]
+#[test]
+fn an_out_folder_that_cannot_be_written_is_an_input_error_said_once() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::set_permissions(d, std::fs::Permissions::from_mode(0o755)).unwrap();
+    std::fs::write(d.join("s.toml"), QUICK).unwrap();
+    std::fs::create_dir(d.join("ro")).unwrap();
+    std::fs::set_permissions(d.join("ro"), std::fs::Permissions::from_mode(0o555)).unwrap();
+    for out in ["ro/x", "ro/deep/x"] {
+        let Some(o) = as_nobody(d, &["run", "s.toml", "--out", out, "-q"]) else {
+            eprintln!("skipped: cannot run as an unprivileged user");
+            return;
+        };
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{out}: {err}");
+        assert!(err.starts_with("error: --out: ") && err.contains(out), "{err}");
+        assert_eq!(err.matches("ermission denied").count(), 1, "said twice: {err}");
+        assert!(std::fs::read_dir(d.join("ro")).unwrap().next().is_none());
+    }
+}
+
+#[test]
+fn an_io_error_is_said_once() {
+    use std::error::Error;
+    let e = isoloci::app::output::IoError {
+        path: PathBuf::from("out/x.csv"),
+        error: std::io::Error::from(std::io::ErrorKind::PermissionDenied),
+    };
+    let text = e.to_string();
+    assert!(text.starts_with("out/x.csv: "), "{text}");
+    // The cause is in the message, so it is not also its source: a chain
+    // printer (anyhow's `{:#}`) would say it twice.
+    assert!(e.source().is_none(), "{text}");
+}
+
+/// The child's stderr, once it exited, and its status code.
+#[cfg(unix)]
+fn finish(child: std::process::Child) -> (Option<i32>, String) {
+    let out = child.wait_with_output().unwrap();
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[cfg(unix)]
+fn kill(child: &std::process::Child, signal: &str) {
+    std::process::Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+}
+
+/// Waits until a staging folder `.NAME.partial-PID` of `d` holds its final
+/// marker (the run is in its final replace), or merely exists.
+#[cfg(unix)]
+fn wait_for(d: &Path, final_marker: bool) {
+    use std::time::{Duration, Instant};
+    let t0 = Instant::now();
+    loop {
+        let ready = leftovers(d, ".partial-").iter().any(|p| {
+            !final_marker
+                || std::fs::read_to_string(d.join(p).join(".isoloci-results"))
+                    .is_ok_and(|m| !m.contains("(being written)"))
+        });
+        if ready {
+            return;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(30), "the run did not get there");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn a_signal_during_the_final_replace_waits_for_it_and_the_run_says_what_happened() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("s.toml"), QUICK).unwrap();
+    let bin = assert_cmd::cargo::cargo_bin("isoloci");
+    let start = || {
+        std::process::Command::new(&bin)
+            .current_dir(d)
+            .args(["run", "s.toml", "--out", "out", "-q"])
+            .env("ISOLOCI_TEST_COMMIT_PAUSE_MS", "1500")
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    // First into a new folder, then replacing the results of the first.
+    for round in 0..2 {
+        let child = start();
+        wait_for(d, true);
+        kill(&child, "-TERM");
+        let (code, err) = finish(child);
+        assert_eq!(code, Some(0), "round {round}: {err}");
+        assert!(
+            err.contains("interrupted (signal 15) after the results were written to out"),
+            "round {round}: {err}"
+        );
+        assert!(
+            !err.contains("error") && !err.contains("removed the unfinished"),
+            "{err}"
+        );
+        let marker = std::fs::read_to_string(d.join("out/.isoloci-results")).unwrap();
+        for f in ["p.csv", "p.json", "summary.json", "report.md"] {
+            assert!(
+                marker.contains(f) && d.join("out").join(f).is_file(),
+                "round {round}: {f}"
+            );
+        }
+        let hidden = leftovers(d, ".out.");
+        assert!(hidden.is_empty(), "round {round} left {hidden:?}");
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn every_terminating_signal_removes_the_staging_folder_and_never_a_folder_of_the_users() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("long.toml"),
+        format!("{DESIGN}[[study]]\nname = \"w\"\nkind = \"sweep\"\nR_over_r = [0.5, 4.0, 0.01]\nmodes = [1, 2]\nresolution = 81\n"),
+    )
+    .unwrap();
+    // Empty folders with the names the old code renamed onto (rename(2)
+    // silently replaces an empty folder): the user's, and kept.
+    std::fs::create_dir(d.join(".out.discarded")).unwrap();
+    std::fs::create_dir(d.join(".out.old")).unwrap();
+    let bin = assert_cmd::cargo::cargo_bin("isoloci");
+    for (signal, code) in [
+        ("-USR1", 138),
+        ("-QUIT", 131),
+        ("-USR2", 140),
+        ("-ALRM", 142),
+        ("-INT", 130),
+    ] {
+        let child = std::process::Command::new(&bin)
+            .current_dir(d)
+            .args(["run", "long.toml", "--out", "out", "-q", "--threads", "1"])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        wait_for(d, false);
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        kill(&child, signal);
+        let (got, err) = finish(child);
+        assert_eq!(got, Some(code), "{signal}: {err}");
+        // The note only: no write error of a worker whose folder vanished.
+        assert!(
+            err.starts_with("interrupted: removed the unfinished results"),
+            "{signal}: {err}"
+        );
+        assert!(!err.contains("error"), "{signal}: {err}");
+        let mut left = leftovers(d, ".out.");
+        left.sort();
+        assert_eq!(left, [".out.discarded", ".out.old"], "{signal}");
+        assert!(!d.join("out").exists());
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn leftovers_of_killed_runs_are_removed_by_the_next_run_whatever_their_stage() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("s.toml"), QUICK).unwrap();
+    expect(d, &["run", "s.toml", "--out", "out", "-q"], 0, &[]);
+    // A killed run's folders: being deleted (marker kept, per the rule that
+    // it goes last), and previous results moved aside.
+    for tag in ["trash", "old"] {
+        let p = d.join(format!(".out.{tag}-999999"));
+        std::fs::create_dir(&p).unwrap();
+        std::fs::write(p.join(".isoloci-results"), "# isoloci results\n").unwrap();
+        std::fs::write(p.join("p.csv"), "x").unwrap();
+    }
+    let err = expect(d, &["run", "s.toml", "--out", "out", "-q"], 0, &["note: removed"]);
+    assert_eq!(err.matches("note: removed").count(), 2, "{err}");
+    assert!(leftovers(d, ".out.").is_empty(), "{:?}", leftovers(d, ".out."));
+}
+
+#[test]
+fn results_drawn_from_nothing_are_warnings_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let empty = "[design]\nr = 1.0\nl = 0.01\nR = 20.0\n";
+    // An empty workspace: said once, at the top, not again by the workspace
+    // study; the claims have nothing to be judged on; no walk has a start.
+    std::fs::write(
+        d.join("e.toml"),
+        format!(
+            "{empty}[[study]]\nname = \"w\"\nkind = \"workspace\"\n[[study]]\nname = \"c\"\nkind = \"paper_claims\"\nresolution = 5\nR_over_r = [19.0, 20.0, 1.0]\n[[study]]\nname = \"a\"\nkind = \"singularity_approach\"\nmode = 1\nk = 1e4\n"
+        ),
+    )
+    .unwrap();
+    let err = expect(d, &["run", "e.toml", "--out", "out", "-q"], 0, &["warning:"]);
+    assert_eq!(err.matches("workspace is empty").count(), 1, "{err}");
+    assert!(
+        err.contains("warning: study \"c\": R read as the circumradius:") && err.contains("no reachable point"),
+        "{err}"
+    );
+    assert!(err.contains("warning: study \"a\": no reachable pose in WM1"), "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("out/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["warnings"].as_array().unwrap().len(), 1, "{summary}");
+    assert!(summary["studies"][0]["warnings"].as_array().unwrap().is_empty());
+    let claims: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("out/c.json")).unwrap()).unwrap();
+    let claims = claims.as_array().unwrap();
+    assert_eq!(claims.len(), 24);
+    for c in claims {
+        assert_eq!(c["verdict"], "inconclusive", "{c}");
+    }
+    // Loci in a box that misses the workspace; trajectories that do not
+    // move: a mechanism too soft and heavy to follow, a path of no length,
+    // a step longer than the path.
+    let traj = |name: &str, extra: &str| {
+        format!(
+            "[[study]]\nname = \"{name}\"\nkind = \"sim_trajectory\"\nmode = 1\nsegment = {{ from = [0.0, 0.0, 0.0], to = [{}, 0.0, 0.0] }}\n{extra}\n",
+            if name == "still" { "0.0" } else { "0.1" }
+        )
+    };
+    std::fs::write(
+        d.join("n.toml"),
+        format!(
+            "{DESIGN}[[study]]\nname = \"l\"\nkind = \"singularity_loci\"\ntheta = 0.0\nresolution = 11\nbox = [30.0, 31.0, 30.0, 31.0]\n{}{}{}{}",
+            traj("soft", "k = 1e-3\nsim = { slider_mass = 1e6, link_mass = 1e6, platform_mass = 1e6 }"),
+            traj("still", ""),
+            traj("coarse", "sim = { dt = 10.0 }"),
+            traj("fine", ""),
+        ),
+    )
+    .unwrap();
+    let err = expect(d, &["run", "n.toml", "--out", "out2", "-q"], 0, &[]);
+    for (study, says) in [
+        ("l", "WM1 (-,-,-): no reachable cell in the box [30, 31] × [30, 31] m"),
+        ("soft", "the mechanism did not follow the path"),
+        ("still", "the path has zero length"),
+        ("coarse", "only 1 step(s) of dt = 10 s"),
+    ] {
+        assert!(
+            err.contains(&format!("warning: study \"{study}\": {says}")),
+            "{study}: {err}"
+        );
+    }
+    assert!(!err.contains("study \"fine\""), "{err}");
 }

@@ -505,6 +505,51 @@ fn the_3_rpr_singularity_locus_at_fixed_theta_is_a_conic() {
     }
 }
 
+/// A 3-RPR with base and platform triangles of millimetres and legs of
+/// metres (within the design limits): F, the elimination's polynomial,
+/// scales as the triangle size² times the leg length⁴, so a test of F
+/// against a power of the design size called every such case degenerate
+/// (111 of 200 at 3 mm). DK(IK) must find the pose at every triangle size.
+#[test]
+fn small_triangles_on_long_legs_are_not_degenerate() {
+    let mut rng = Rng(77);
+    for k in [1e-1, 1e-2, 1e-3] {
+        let leg = |a: V2| RprLeg {
+            a: a * k,
+            stroke: [0.5, 6.0],
+        };
+        let d = Design::mechanism(
+            Legs::Rpr([leg(v(0.2, 3.1)), leg(v(-2.8, -1.4)), leg(v(2.6, -1.9))]),
+            [v(0.0, 0.9) * k, v(-0.8, -0.45) * k, v(0.7, -0.5) * k],
+            None,
+        )
+        .unwrap();
+        let bx = default_box(&d);
+        let mode = WorkingMode::ALL[0];
+        let (mut tested, mut tries) = (0, 0);
+        while tested < 100 && tries < 100_000 {
+            tries += 1;
+            let Some(p) = random_pose(&d, bx, mode, &mut rng) else {
+                continue;
+            };
+            let q = d.inverse(p, mode).unwrap();
+            tested += 1;
+            let sols = d.direct(q.q).unwrap_or_else(|e| panic!("size {k}: {p:?}: {e}"));
+            let kap = Jacobians::new(&q, d.char_len()).kappa_a();
+            let err = sols
+                .iter()
+                .map(|s| pose_dist(&d, &s.pose, &p))
+                .fold(f64::INFINITY, f64::min);
+            let tol = (1e-12 / kap).clamp(1e-7, 1e-3) * d.scale();
+            assert!(
+                err <= tol,
+                "size {k}: {p:?} (kappa_a {kap:e}) nearest solution {err:e} away"
+            );
+        }
+        assert!(tested >= 100, "size {k}: only {tested} poses");
+    }
+}
+
 /// A symmetric 3-RPR whose platform is turned by `offset` from the base
 /// has homothetic triangles at theta = -offset: every leg line then passes
 /// through the homothety centre, so det A = 0 on the whole slice. The

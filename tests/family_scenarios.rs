@@ -279,9 +279,15 @@ resolution = 11
     let sweep = std::fs::read_to_string(out.join("rrr_sweep.csv")).unwrap();
     assert!(sweep.starts_with("R,lengths[0],mode,matrix,S,S_error,"), "{sweep}");
     assert_eq!(sweep.lines().count(), 1 + 3 * 2);
+    // The varied values as written (1.1 + 0.2 is 1.3000000000000003 in
+    // floating point; the sweep rounds to 12 digits).
+    for line in sweep.lines().skip(1) {
+        let l1 = line.split(',').nth(1).unwrap();
+        assert!(l1 == "1.1" || l1 == "1.3", "{line}");
+    }
     for l1 in ["1.1", "1.3"] {
         assert!(
-            out.join(format!("rrr_sweep_lengths0{l1}_S.png")).exists(),
+            out.join(format!("rrr_sweep_lengths0_{l1}_S.png")).exists(),
             "lengths[0] = {l1}"
         );
     }

@@ -108,12 +108,15 @@ pub enum Event<'a> {
     },
     /// Something people should know (stale staging folders removed).
     Note(&'a str),
+    /// Something that went wrong without failing the run (the previous
+    /// results could not be deleted once the new ones were in place).
+    Warning(&'a str),
 }
 
 /// Runs every study of `scenario` into `out` (a folder that does not exist
 /// or that an earlier run made: see [`crate::app::output`]); `on_event` is told
-/// each study before it starts, and what the start-up cleaned up. On error
-/// nothing at `out` changes.
+/// each study before it starts, what the start-up cleaned up, and what the
+/// commit could not clean up. On error nothing at `out` changes.
 pub fn run(
     scenario: &Scenario,
     out: &Path,
@@ -124,6 +127,11 @@ pub fn run(
     for note in staging.notes() {
         on_event(Event::Note(note));
     }
+    let design: Vec<String> = scenario
+        .designs
+        .iter()
+        .flat_map(|d| design_warnings(d.name.as_deref(), &d.design))
+        .collect();
     let mut studies = Vec::new();
     let n = scenario.studies.len();
     for (i, spec) in scenario.studies.iter().enumerate() {
@@ -139,10 +147,12 @@ pub fn run(
             par: options.par,
             progress: options.progress,
         };
-        let output = run_study(&ctx, spec.as_ref()).map_err(|why| RunError::Study {
+        let mut output = run_study(&ctx, spec.as_ref()).map_err(|why| RunError::Study {
             name: spec.name().to_string(),
             why,
         })?;
+        // What the design's own warnings say is said once, at the top.
+        output.warnings.retain(|w| !design.contains(w));
         studies.push(StudyRecord {
             name: spec.name().to_string(),
             kind: spec.kind().to_string(),
@@ -163,32 +173,38 @@ pub fn run(
         design: bare.map(|d| d.table.clone()),
         rail_offset: bare.and_then(|d| d.design.paper()).map(|p| p.d),
         designs: (!named.is_empty()).then_some(named),
-        warnings: scenario
-            .designs
-            .iter()
-            .flat_map(|d| design_warnings(d.name.as_deref(), &d.design))
-            .collect(),
+        warnings: design,
         studies,
     };
     let report = report_md(scenario, &summary);
     let report_path = staging.dir().join("report.md");
-    std::fs::write(&report_path, report).map_err(|source| IoError {
+    std::fs::write(&report_path, report).map_err(|error| IoError {
         path: report_path,
-        source,
+        error,
     })?;
     write_json(&staging.dir().join("summary.json"), &summary)?;
-    staging.commit()?;
+    let committed = staging.commit()?;
+    for w in &committed.warnings {
+        on_event(Event::Warning(w));
+    }
     Ok(summary)
 }
 
 /// What is degenerate about a design itself (`name` when the file names
-/// it).
-fn design_warnings(name: Option<&str>, d: &crate::kinematics::design::Design) -> Vec<String> {
+/// it; the `indices` command says the same); a study does not repeat these.
+pub fn design_warnings(name: Option<&str>, d: &crate::kinematics::design::Design) -> Vec<String> {
     let which = name.map_or_else(String::new, |n| format!(" {n:?}"));
     let empty = match d.paper() {
         Some(p) if p.stroke.is_none() => crate::kinematics::workspace::polygon(d, p).is_empty(),
         _ => false,
     };
+    if !crate::kinematics::workspace::scan_finds_workspace(d) {
+        return vec![format!(
+            "the design{which}'s workspace is empty or thinner than the scan that finds it (a {0} × {0} grid over the disc of radius {1} m): no point was found reachable at any orientation, so maps, areas and indices see nothing",
+            128,
+            crate::kinematics::error::number(d.scale())
+        )];
+    }
     if let (true, Some(p)) = (empty, d.paper()) {
         vec![format!(
             "the design{which}'s workspace is empty: with r = {} m, l = {} m and rail offset {} m no point is reachable at any orientation",

@@ -311,14 +311,20 @@ pub fn indices(
     d: &Design,
     matrix: Matrix,
     mode: WorkingMode,
-    s_exact: Option<f64>,
+    area: Option<(f64, Option<f64>)>,
     first: &Indices,
     second: Option<&Indices>,
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{} in {}, {}", matrix.paper_name(), mode, design_line(d));
-    if let Some(s_exact) = s_exact {
-        let _ = writeln!(s, "S (exact)            {s_exact:>12.6} m²");
+    match area {
+        Some((a, None)) => {
+            let _ = writeln!(s, "S (exact)            {a:>12.6} m²");
+        }
+        Some((a, Some(e))) => {
+            let _ = writeln!(s, "S (estimate)         {a:>12.6} m² ± {e:.2e}");
+        }
+        None => {}
     }
     let _ = writeln!(
         s,

@@ -128,6 +128,22 @@ impl Problem<'_> {
         (f, adj_v, det)
     }
 
+    /// A bound on the size of the terms F is formed from at `theta`, with
+    /// every difference replaced by a sum: F is zero when it is below this
+    /// times a few ulp. (F scales as triangle size⁴ times the squared
+    /// radii, not as a power of one design size.)
+    fn term_size(&self, theta: f64) -> f64 {
+        let q = self.q(theta);
+        let (d2, d3) = (q[1].norm() + q[0].norm(), q[2].norm() + q[0].norm());
+        let lam2 = self.lam.map(|l| l * l);
+        let n0 = q[0].norm_squared();
+        let v2 = (q[1].norm_squared() + n0 + lam2[1] + lam2[0]) / 2.0;
+        let v3 = (q[2].norm_squared() + n0 + lam2[2] + lam2[0]) / 2.0;
+        let det = d2 * d3;
+        let adj = d3 * v2 + d2 * v3;
+        (adj + q[0].norm() * det).powi(2) + lam2[0] * det * det
+    }
+
     /// Leg residuals `(|b_i - a_i|² - lambda_i²)/2` at `x = (px, py, theta)`.
     fn residual(&self, x: Vector3<f64>) -> Vector3<f64> {
         let q = self.q(x[2]);
@@ -369,7 +385,7 @@ impl Design {
         };
         let scale = self.scale();
 
-        let thetas = theta_candidates(&prob, scale)?;
+        let thetas = theta_candidates(&prob)?;
 
         let mut sols: Vec<Assembly> = Vec::new();
         for theta in thetas {
@@ -399,7 +415,6 @@ impl Design {
         sols.sort_by(|s, t| s.pose.theta.total_cmp(&t.pose.theta));
         Ok(sols)
     }
-
 
     /// Architecture singularity: the centre triangle congruent to the
     /// platform triangle, C_i = t + R(phi)·beta_i, with equal radii. Every
@@ -567,33 +582,13 @@ fn aberth_roots(c: &[Complex<f64>]) -> Vec<Complex<f64>> {
     z
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn aberth_finds_roots_of_unity_and_a_real_pair() {
-        // (z^2 - 1)(z - 2)(z - 0.5) = z^4 - 2.5 z^3 + 0 z^2 + 2.5 z - 1
-        let c: Vec<Complex<f64>> = [-1.0, 2.5, 0.0, -2.5, 1.0]
-            .iter()
-            .map(|&v| Complex::new(v, 0.0))
-            .collect();
-        let mut r: Vec<f64> = aberth_roots(&c).iter().map(|z| z.re).collect();
-        r.sort_by(f64::total_cmp);
-        for (got, want) in r.iter().zip([-1.0, 0.5, 1.0, 2.0]) {
-            assert!((got - want).abs() < 1e-12, "{r:?}");
-        }
-    }
-}
-
 /// The candidate orientations of the assemblies: the arguments of the roots
 /// of F near the unit circle (refined by Newton afterwards).
-fn theta_candidates(prob: &Problem, scale: f64) -> Result<Vec<f64>, DkError> {
+fn theta_candidates(prob: &Problem) -> Result<Vec<f64>, DkError> {
     // Fourier coefficients g_0..g_4 of F by a 16-point DFT (exact for
     // degree 4 up to rounding; aliasing would need degree >= 8).
     const N: usize = 16;
-    let samples: [f64; N] =
-        std::array::from_fn(|j| prob.eliminate(2.0 * std::f64::consts::PI * j as f64 / N as f64).0);
+    let samples: [f64; N] = std::array::from_fn(|j| prob.eliminate(2.0 * std::f64::consts::PI * j as f64 / N as f64).0);
     let g: [Complex<f64>; 5] = std::array::from_fn(|k| {
         let mut acc = Complex::new(0.0, 0.0);
         for (j, &f) in samples.iter().enumerate() {
@@ -603,8 +598,11 @@ fn theta_candidates(prob: &Problem, scale: f64) -> Result<Vec<f64>, DkError> {
         acc / N as f64
     });
     let big = g.iter().map(|c| c.norm()).fold(0.0, f64::max);
-    // F is a sum of terms of size ~scale⁶; below this it is zero.
-    if big <= 1e-13 * scale.powi(6) {
+    // F is zero when its coefficients are rounding noise of its terms.
+    let terms = (0..N)
+        .map(|j| prob.term_size(2.0 * std::f64::consts::PI * j as f64 / N as f64))
+        .fold(0.0, f64::max);
+    if big <= 1e-13 * terms {
         return Err(DkError::Degenerate);
     }
     let kmax = (0..5).rev().find(|&k| g[k].norm() > 1e-12 * big).unwrap_or(0);
@@ -631,4 +629,23 @@ fn theta_candidates(prob: &Problem, scale: f64) -> Result<Vec<f64>, DkError> {
         }
     }
     Ok(thetas)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn aberth_finds_roots_of_unity_and_a_real_pair() {
+        // (z^2 - 1)(z - 2)(z - 0.5) = z^4 - 2.5 z^3 + 0 z^2 + 2.5 z - 1
+        let c: Vec<Complex<f64>> = [-1.0, 2.5, 0.0, -2.5, 1.0]
+            .iter()
+            .map(|&v| Complex::new(v, 0.0))
+            .collect();
+        let mut r: Vec<f64> = aberth_roots(&c).iter().map(|z| z.re).collect();
+        r.sort_by(f64::total_cmp);
+        for (got, want) in r.iter().zip([-1.0, 0.5, 1.0, 2.0]) {
+            assert!((got - want).abs() < 1e-12, "{r:?}");
+        }
+    }
 }

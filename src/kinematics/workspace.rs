@@ -459,6 +459,23 @@ pub fn default_box(design: &Design) -> [f64; 4] {
     [cx - half, cx + half, cy - half, cy + half]
 }
 
+/// Whether the scan of [`default_box`] finds a reachable point of a design
+/// other than the paper's with unlimited rails (always true for that one,
+/// whose emptiness is decided by its polygon). When it does not, the
+/// workspace is empty or thinner than a scan cell (2·scale/128): maps,
+/// areas and indices then see nothing, and the run says so.
+pub fn scan_finds_workspace(design: &Design) -> bool {
+    if design.paper().is_some_and(|p| p.stroke.is_none()) {
+        return true;
+    }
+    let s = design.scale();
+    let h = 2.0 * s / BOX_SCAN as f64;
+    (0..BOX_SCAN * BOX_SCAN).any(|k| {
+        let (i, j) = (k % BOX_SCAN, k / BOX_SCAN);
+        reachable(design, -s + (i as f64 + 0.5) * h, -s + (j as f64 + 0.5) * h)
+    })
+}
+
 /// An estimated area and its estimated error (m²).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AreaEstimate {

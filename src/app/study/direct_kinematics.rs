@@ -2,7 +2,7 @@
 
 use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, files};
 use crate::app::format::AssemblyOut;
-use crate::app::keys::{ANGLE_LIMIT, COORDINATE_LIMIT, Fixed, KeyError, check_list, finite_all};
+use crate::app::keys::{Fixed, KeyError, check_joints, check_list};
 use crate::app::output::{Csv, num, write_json};
 use crate::kinematics::design::{Design, Family};
 use serde::{Deserialize, Serialize};
@@ -43,22 +43,8 @@ impl Spec for DirectKinematics {
         }
         let (key, joints) = self.joints();
         check_list(key, joints.len(), "[q_1, q_2, q_3]")?;
-        let (limit, unit) = match design.family() {
-            Family::Rrr => (ANGLE_LIMIT, "rad"),
-            _ => (COORDINATE_LIMIT, "m"),
-        };
-        if let Some(i) = joints
-            .iter()
-            .position(|q| !(finite_all(&q.0) && q.iter().all(|v| v.abs() <= limit)))
-        {
-            return Err(KeyError::new(
-                key,
-                format!(
-                    "entry {} is {:?} (expected joint coordinates within ±{limit:e} {unit})",
-                    i + 1,
-                    joints[i].0
-                ),
-            ));
+        for (i, q) in joints.iter().enumerate() {
+            check_joints(key, Some(i), q, design.family())?;
         }
         Ok(())
     }
@@ -152,7 +138,17 @@ fn run(ctx: &Ctx, name: &str, spec: &DirectKinematics) -> Result<StudyOutput, St
     write_json(&dir.join(&json_name), &cases)?;
     Ok(StudyOutput {
         agreement: Vec::new(),
-        warnings: Vec::new(),
+        warnings: counts
+            .iter()
+            .enumerate()
+            .filter(|&(i, &n)| n == 0 && cases[i].error.is_none())
+            .map(|(i, _)| {
+                format!(
+                    "case {}: no assembly mode (the platform cannot close on the legs at these joint coordinates)",
+                    i + 1
+                )
+            })
+            .collect(),
         files: vec![csv_name, json_name],
         summary: format!("assembly modes per {}: {counts:?}", if rho_cols { "rho" } else { "q" }),
         report: format!("## {name} (direct kinematics)\n\nEvery assembly mode of each joint vector.\n\n{table}"),

@@ -8,6 +8,11 @@ use crate::app::output::{Csv, flag, num, write_json};
 use crate::kinematics::design::{Design, Family};
 use serde::Deserialize;
 
+/// A best pose whose serial margin (the smallest |b_i| relative to its
+/// largest possible value) is below this sits near a serial singularity,
+/// which the study warns about.
+const NEAR_SERIAL: f64 = 1e-3;
+
 /// `kind = "isotropy"`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -96,18 +101,26 @@ fn run(ctx: &Ctx, name: &str, spec: &Isotropy) -> Result<StudyOutput, StudyError
     let records: Vec<_> = found.iter().map(ser::<IsotropicPoseDef, _>).collect();
     write_json(&dir.join(&json_name), &records)?;
     let iso = found.iter().filter(|f| f.isotropic).count();
-    let warnings: Vec<String> = modes
+    let mut warnings: Vec<String> = modes
         .iter()
         .filter(|&&m| !found.iter().any(|f| f.mode == m))
         .map(|m| format!("no reachable pose found in {m}"))
         .collect();
+    // kappa(Kbar) = kappa(B⁻¹·Abar) is blind to a common scale of B: with
+    // every leg near its serial singularity at once it can still be high.
+    for f in found.iter().filter(|f| f.serial_margin < NEAR_SERIAL) {
+        warnings.push(format!(
+            "the best pose of {} has serial margin {:.1e}: every leg is close to a serial singularity at once, which kappa(Kbar) cannot see (it does not change when all b_i shrink together); its kappa(B) is {:.3}",
+            f.mode, f.serial_margin, f.kappa_b
+        ));
+    }
     Ok(StudyOutput {
         agreement: Vec::new(),
         warnings,
         files: vec![csv_name, json_name],
         summary: format!(
             "{iso} of {} modes have an isotropic pose (L = {} m)",
-            found.len(),
+            modes.len(),
             design.char_len()
         ),
         report: format!(

@@ -49,7 +49,7 @@ impl Spec for SimMap {
 
     fn validate(&self, common: &Common, _: &Design) -> Result<(), KeyError> {
         let n = common.map().resolution as f64;
-        self.sim.check(self.k, n * n)
+        self.sim.check(self.k, n * n, "resolution")
     }
 
     fn outputs(&self, common: &Common) -> Vec<String> {

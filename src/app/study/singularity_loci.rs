@@ -8,6 +8,8 @@ use crate::analysis::loci::loci_curves;
 use crate::app::format::Mode;
 use crate::app::keys::{MAX_RESOLUTION, MapRule, OrientationRule};
 use crate::app::output::{Csv, num};
+use crate::kinematics::error::number;
+use crate::kinematics::geometry::Pose;
 use crate::kinematics::mode::WorkingMode;
 use crate::plot;
 use serde::Deserialize;
@@ -106,6 +108,24 @@ impl Spec for SingularityLoci {
             },
             md_images(&files, &title)
         );
+        // Curves need reachable cells: a box that misses the workspace, or
+        // an empty workspace, gives none, and that is said.
+        let reachable = (0..grid.len()).any(|c| {
+            let (x, y) = grid.centre(c % grid.nx, c / grid.nx);
+            ctx.design.inverse(Pose::new(x, y, theta), mode).is_ok()
+        });
+        let warnings = if reachable {
+            Vec::new()
+        } else {
+            vec![format!(
+                "{mode}: no reachable cell in the box [{}, {}] × [{}, {}] m at theta = {} rad, so there is no curve to draw",
+                number(grid.x0),
+                number(grid.x1),
+                number(grid.y0),
+                number(grid.y1),
+                number(theta)
+            )]
+        };
         Ok(StudyOutput {
             agreement: Vec::new(),
             warnings,

@@ -201,7 +201,10 @@ impl Sweep {
                 let axis = |(k, r): &(String, Range)| Axis {
                     key: k.clone(),
                     label: format!("{k} ({})", unit_of(k)),
-                    values: r.values(),
+                    // start + k·step carries the step's rounding
+                    // (1.2000000000000002); the value a person wrote has at
+                    // most 12 significant digits.
+                    values: r.values().into_iter().map(round_12).collect(),
                 };
                 (axis(&v.0[0]), v.0.get(1).map(axis))
             }
@@ -324,18 +327,26 @@ impl Sweep {
 /// The part of a figure's file name that tells the second axis' values
 /// apart (only when it has several): `_l2` for l/r, `_lengths1-0.8` for
 /// `"lengths[1]" = -0.8`.
+/// `v` to 12 significant digits.
+fn round_12(v: f64) -> f64 {
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
 fn figure_tag(z: &Option<Axis>, value: f64) -> String {
     match z {
         Some(a) if a.values.len() > 1 => {
-            let short: String = if a.key == "l_over_r" {
-                "l".into()
+            // `l1.5` for the paper's l/r; `lengths0_1.2` for a vary key
+            // (a separator: the key may end in a digit).
+            if a.key == "l_over_r" {
+                format!("_l{value}")
             } else {
-                a.key
+                let short: String = a
+                    .key
                     .chars()
                     .filter(|c| c.is_ascii_alphanumeric() || *c == '_')
-                    .collect()
-            };
-            format!("_{short}{value}")
+                    .collect();
+                format!("_{short}_{value}")
+            }
         }
         _ => String::new(),
     }
