@@ -110,7 +110,7 @@ fn run(ctx: &Ctx, name: &str, spec: &Isotropy) -> Result<StudyOutput, StudyError
     // every leg near its serial singularity at once it can still be high.
     for f in found.iter().filter(|f| f.serial_margin < NEAR_SERIAL) {
         warnings.push(format!(
-            "the best pose of {} has serial margin {:.1e}: every leg is close to a serial singularity at once, which kappa(Kbar) cannot see (it does not change when all b_i shrink together); its kappa(B) is {:.3}",
+            "the best pose of {} has serial margin {:.1e}: a leg is that close to its serial singularity (its kappa(B) is {:.3}; kappa(Kbar) does not change when all b_i shrink together, so it cannot see every leg approaching a serial singularity at once)",
             f.mode, f.serial_margin, f.kappa_b
         ));
     }
