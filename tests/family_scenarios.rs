@@ -387,3 +387,30 @@ fn mechanism_tables_are_refused_with_the_key_named() {
     let e = check("[designs.a]\nr = 1.0\nl = 2.0\nR = 2.0\n");
     assert!(e.contains("study[1].design") && e.contains("\"a\""), "{e}");
 }
+
+/// A symmetric 3-RPR turned by 20°: at theta = -20° its base and platform
+/// are homothetic and every pose of the slice is singular. The loci and the
+/// fixed-orientation map say so; one degree away neither warns.
+#[test]
+fn a_slice_singular_everywhere_is_said() {
+    let design = "[design]\nfamily = \"RPR\"\nr = 1.0\nR = 3.0\nstroke = [1.0, 4.0]\noffset_deg = 20.0\n";
+    let mut text = design.to_string();
+    for (name, deg) in [("at", -20.0), ("off", -21.0)] {
+        text += &format!(
+            "[[study]]\nname = \"loci_{name}\"\nkind = \"singularity_loci\"\ntheta_deg = {deg:?}\nresolution = 41\n\
+             [[study]]\nname = \"map_{name}\"\nkind = \"fixed_orientation_map\"\nmatrix = \"K\"\ntheta_deg = {deg:?}\nresolution = 41\nmode = 1\n"
+        );
+    }
+    let (_dir, out) = run_scenario(&text, 2);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for s in summary["studies"].as_array().unwrap() {
+        let name = s["name"].as_str().unwrap();
+        let warned = s["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("singular everywhere"));
+        assert_eq!(warned, name.ends_with("_at"), "{name}: {}", s["warnings"]);
+    }
+}

@@ -48,6 +48,18 @@ impl Spec for FixedOrientationMap {
         let grid = grid_of(ctx.design, &common.map());
         let theta = common.theta.unwrap_or(0.0);
         let maps = fixed_orientation_maps(ctx.design, self.mode.0, grid, theta, ctx.par);
-        single_map_output(ctx, &common.name, Self::KIND, "", &maps[self.matrix.0.slot()])
+        let map = &maps[self.matrix.0.slot()];
+        let mut out = single_map_output(ctx, &common.name, Self::KIND, "", map)?;
+        // A slice singular everywhere (a 3-RPR whose base and platform are
+        // homothetic at this orientation) is rounding noise, as the loci say.
+        if let Some((_, best)) = map.best()
+            && best <= crate::kinematics::jacobian::SINGULAR_KAPPA
+        {
+            out.warnings.push(format!(
+                "kappa is at most {best:.1e} at every reachable cell at theta = {:.3}°: the slice is singular everywhere, and the map shows rounding noise",
+                theta.to_degrees()
+            ));
+        }
+        Ok(out)
     }
 }

@@ -114,18 +114,16 @@ impl Spec for SingularityLoci {
             let (x, y) = grid.centre(c % grid.nx, c / grid.nx);
             ctx.design.inverse(Pose::new(x, y, theta), mode).is_ok()
         });
-        let warnings = if reachable {
-            Vec::new()
-        } else {
-            vec![format!(
+        if !reachable {
+            warnings.push(format!(
                 "{mode}: no reachable cell in the box [{}, {}] × [{}, {}] m at theta = {} rad, so there is no curve to draw",
                 number(grid.x0),
                 number(grid.x1),
                 number(grid.y0),
                 number(grid.y1),
                 number(theta)
-            )]
-        };
+            ));
+        }
         Ok(StudyOutput {
             agreement: Vec::new(),
             warnings,
