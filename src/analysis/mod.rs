@@ -3,6 +3,7 @@
 //! they use.
 
 pub mod approach;
+pub mod assembly;
 pub mod contour;
 pub mod grid;
 pub mod isotropy;
