@@ -530,6 +530,15 @@ fn name_picks_a_named_design() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["reachable"], true);
     assert!(v.get("rho").is_none(), "a 3-RRR has no rho: {v}");
+    // A 3-RPR's legs have no branches: its one mode is WM1, without signs.
+    let out = isoloci()
+        .args([
+            "eval", "--design", f, "--name", "rpr", "--pose", "0,0,0.9", "--mode", "1",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("WM1") && !text.contains("(-,-,-)"), "{text}");
     rejects(
         &["eval", "--design", f, "--pose", "0,0,0", "--mode", "1"],
         &["--name NAME", "rrr"],

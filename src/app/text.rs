@@ -187,7 +187,7 @@ pub fn evaluation(d: &Design, e: &Evaluation) -> String {
         e.y,
         e.theta,
         fmt_g(e.theta.to_degrees()),
-        e.mode
+        d.mode_label(e.mode)
     );
     let _ = writeln!(s, "                         leg 1          leg 2          leg 3");
     let u = Units::of(d.family());
@@ -259,7 +259,7 @@ pub fn unreachable(d: &Design, pose: Pose, mode: WorkingMode, why: &Unreachable)
         pose.x,
         pose.y,
         pose.theta,
-        mode
+        d.mode_label(mode)
     )
 }
 
@@ -297,7 +297,7 @@ pub fn assemblies(d: &Design, rho: [f64; 3], sols: &[Assembly]) -> String {
             fmt_g(a.pose.y),
             fmt_g(a.pose.theta),
             format!("{:.3}", a.pose.theta.to_degrees()),
-            a.mode.to_string(),
+            d.mode_label(a.mode),
             fmt_g(a.det_a),
             fmt_g(a.kappa_a),
             a.residual
@@ -316,7 +316,13 @@ pub fn indices(
     second: Option<&Indices>,
 ) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "{} in {}, {}", matrix.paper_name(), mode, design_line(d));
+    let _ = writeln!(
+        s,
+        "{} in {}, {}",
+        matrix.paper_name(),
+        d.mode_label(mode),
+        design_line(d)
+    );
     match area {
         Some((a, None)) => {
             let _ = writeln!(s, "S (exact)            {a:>12.6} m²");

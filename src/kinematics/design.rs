@@ -573,6 +573,15 @@ impl Design {
         }
     }
 
+    /// A working mode as outputs name it: `WM2 (+,-,-)` with its branch
+    /// signs, or `WM1` alone for a 3-RPR, whose legs have no branches.
+    pub fn mode_label(&self, mode: WorkingMode) -> String {
+        match self.family() {
+            Family::Rpr => format!("WM{}", mode.number()),
+            _ => mode.to_string(),
+        }
+    }
+
     /// The working modes of the design's family.
     pub fn modes(&self) -> &'static [WorkingMode] {
         self.family().modes()

@@ -31,7 +31,11 @@ pub(super) fn map_title(map: &KappaMap) -> String {
         None => format!("max over theta of kappa({})", map.matrix.paper_name()),
         Some(t) => format!("kappa({}) at theta = {:.1}°", map.matrix.paper_name(), t.to_degrees()),
     };
-    format!("{what}, {} — {}", map.mode, design_tag(&map.design))
+    format!(
+        "{what}, {} — {}",
+        map.design.mode_label(map.mode),
+        design_tag(&map.design)
+    )
 }
 
 /// The grid of a map study: the given box or a square around the workspace.

@@ -96,7 +96,7 @@ impl Spec for KappaMapPanels {
         let refs: Vec<&KappaMap> = maps.iter().collect();
         let titles: Vec<String> = maps
             .iter()
-            .map(|m| format!("{}, {}", m.matrix.paper_name(), m.mode))
+            .map(|m| format!("{}, {}", m.matrix.paper_name(), m.design.mode_label(m.mode)))
             .collect();
         let title = format!(
             "Isoconditioning loci of {} — {}",

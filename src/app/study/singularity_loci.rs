@@ -82,7 +82,7 @@ impl Spec for SingularityLoci {
         let title = format!(
             "Singularity loci at theta = {:.1}°, {} — {}",
             theta.to_degrees(),
-            mode,
+            ctx.design.mode_label(mode),
             design_tag(ctx.design)
         );
         let mut files = vec![name_csv];
