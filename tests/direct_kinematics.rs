@@ -107,7 +107,7 @@ fn name(des: &Design) -> String {
 
 // ---------------------------------------------------------------------------
 // Geometry recomputed from docs/model.md ("Frames and geometry"), independently of
-// src/geometry.rs: alpha_i = pi + (i-1)·2pi/3, e_i = (cos, sin) alpha_i,
+// src/kinematics/geometry.rs: alpha_i = pi + (i-1)·2pi/3, e_i = (cos, sin) alpha_i,
 // n_i = (sin alpha_i, -cos alpha_i), c_i = d·n_i, a_i = c_i + rho_i·e_i,
 // b_i = p + r·(cos, sin)(theta + psi_i) with psi_i = alpha_i - pi/2.
 
