@@ -756,3 +756,28 @@ fn the_general_model_reduces_to_the_paper() {
         "general model vs the paper's: kappa* differs by at most {worst_inside:.1e} inside intervals, {worst_end:.1e} at the {ends} maxima on an interval end (square-root cusp); theta* by {worst_theta:.1e} rad ({ties} ties resolved to the other of two equal maxima)"
     );
 }
+
+/// A 3-RRR leg with equal links whose platform point lands exactly on its
+/// base pivot has a self-motion: the inverse kinematics says so instead
+/// of returning NaN joint angles.
+#[test]
+fn an_rrr_leg_folded_onto_its_pivot_is_refused_not_nan() {
+    let leg = |a: V2| RrrLeg { a, l1: 1.0, l2: 1.0 };
+    let d = Design::mechanism(
+        Legs::Rrr([leg(v(0.0, 2.0)), leg(v(-1.5, -1.0)), leg(v(1.5, -1.0))]),
+        [v(0.0, 0.5), v(-0.5, -0.25), v(0.5, -0.25)],
+        None,
+    )
+    .unwrap();
+    // B_1 = P + beta_1 = (0, 2) = A_1 exactly.
+    let e = d.inverse(Pose::new(0.0, 1.5, 0.0), WorkingMode::ALL[0]).unwrap_err();
+    assert!(
+        e.to_string().contains("leg 1") && e.to_string().contains("undetermined"),
+        "{e}"
+    );
+    // A hair away it is an ordinary, finite (folded) posture.
+    let q = d.inverse(Pose::new(0.0, 1.5 + 1e-9, 0.0), WorkingMode::ALL[0]);
+    if let Ok(q) = q {
+        assert!(q.q.iter().all(|v| v.is_finite()), "{q:?}");
+    }
+}

@@ -72,6 +72,16 @@ pub enum Unreachable {
         /// Distance to the nearer bound (m), > 0.
         excess: f64,
     },
+    /// A 3-RRR leg with equal links whose platform point sits on its base
+    /// pivot: the elbow may be anywhere on its circle (the leg has a
+    /// self-motion), so the joint angle is undetermined.
+    #[error(
+        "leg {leg}: B_{leg} is on its base pivot and l1 = l2, so the proximal angle is undetermined (the leg can turn about its pivot)"
+    )]
+    OnPivot {
+        /// Leg, 1-based.
+        leg: usize,
+    },
     /// A pose coordinate is NaN or infinite.
     #[error("pose is not finite")]
     NotFinite,

@@ -259,6 +259,10 @@ impl Leg for RrrLeg {
             }
             dist = dist.clamp(near, far);
         }
+        // Only with l1 = l2 (near = 0) can B_i sit exactly on A_i.
+        if d.norm() == 0.0 {
+            return Err(Unreachable::OnPivot { leg: leg + 1 });
+        }
         let dir = d / d.norm();
         // The elbow: `along` from A_i along A_iB_i, `off` across it.
         let along = (l1 * l1 - l2 * l2 + dist * dist) / (2.0 * dist);
