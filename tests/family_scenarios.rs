@@ -259,8 +259,19 @@ vary = { R = [1.8, 2.2, 0.2], "lengths[0]" = [1.1, 1.3, 0.2] }
 matrices = ["K"]
 modes = [1]
 resolution = 11
+
+[[study]]
+name = "rpr_indices"
+kind = "global_indices"
+design = "rpr"
+matrix = "K"
+mode = 1
+resolution = 21
 "#;
     let (_keep, out) = run_scenario(text, 2);
+    // An estimated S comes with its error, in the CSV as in the JSON.
+    let indices = std::fs::read_to_string(out.join("rpr_indices.csv")).unwrap();
+    assert!(indices.starts_with("resolution,S,S_error,S_grid,"), "{indices}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     // The named designs are echoed, and each study names its own.

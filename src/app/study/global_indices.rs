@@ -145,16 +145,20 @@ fn run(ctx: &Ctx, common: &Common, spec: &GlobalIndices) -> Result<StudyOutput, 
     };
     let json = format!("{name}.json");
     write_json(&ctx.dir.join(&json), &out)?;
-    let s_col = if s_exact.is_some() { "S_exact" } else { "S" };
-    let mut csv = Csv::new(&["resolution", s_col, "S_grid", "kappa_mean", "kappa_mean_xyt"]);
+    // The paper's design: `S_exact`; any other: `S` and its `S_error`.
+    let mut header = vec!["resolution", if s_exact.is_some() { "S_exact" } else { "S" }];
+    if estimate.is_some() {
+        header.push("S_error");
+    }
+    header.extend(["S_grid", "kappa_mean", "kappa_mean_xyt"]);
+    let mut csv = Csv::new(&header);
     for i in std::iter::once(at).chain(at_double) {
-        csv.row(&[
-            i.resolution.to_string(),
-            num(s_best),
-            num(i.s_grid),
-            num(i.kappa_mean),
-            num(i.kappa_mean_xyt),
-        ]);
+        let mut cells = vec![i.resolution.to_string(), num(s_best)];
+        if let Some(e) = estimate {
+            cells.push(num(e.error));
+        }
+        cells.extend([num(i.s_grid), num(i.kappa_mean), num(i.kappa_mean_xyt)]);
+        csv.row(&cells);
     }
     let csv_name = format!("{name}.csv");
     csv.write(&ctx.dir.join(&csv_name))?;
