@@ -123,9 +123,12 @@ fn no_source_file_is_over_1000_lines() {
     }
 }
 
-/// The project stands on its own: no shipped file points at design notes
-/// outside the repository (`../` paths or the team's design pages); what
-/// the code relies on is in `docs/`.
+/// The project stands on its own: every shipped file cites only pages the
+/// repository holds. Two rules, neither naming a page: an upper-case
+/// markdown name (`README.md`, `ARCHITECTURE.md`, ...) must exist at the
+/// root or in `docs/`; a relative path that climbs, in a page, a comment or
+/// an include, must stay inside the repository and exist. What the code
+/// relies on is in `docs/`.
 #[test]
 fn no_file_points_outside_the_repository() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -144,23 +147,55 @@ fn no_file_points_outside_the_repository() {
         }
     }
     files.extend(["README.md", "ARCHITECTURE.md", "Cargo.toml"].map(|f| root.join(f)));
-    // Spelled in pieces so that this file does not match itself.
-    let banned = [
-        ["../", "sh", "ared"].concat(),
-        ["MODEL", ".md"].concat(),
-        ["FAMILIES", ".md"].concat(),
-        ["HOUSE", ".md"].concat(),
-        ["RAPIER-NOTES", ".md"].concat(),
-    ];
+    let path_char = |c: char| c.is_ascii_alphanumeric() || "_-./".contains(c);
     for f in files {
         let text = std::fs::read_to_string(&f).unwrap();
+        let dir = f.parent().unwrap();
         for (n, line) in text.lines().enumerate() {
-            for b in &banned {
+            let at = || format!("{}:{}", f.display(), n + 1);
+            // Upper-case page names.
+            for (i, _) in line.match_indices(".md") {
+                let name: String = line[..i]
+                    .chars()
+                    .rev()
+                    .take_while(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || *c == '-' || *c == '_')
+                    .collect::<Vec<_>>()
+                    .into_iter()
+                    .rev()
+                    .collect();
+                if name.chars().next().is_some_and(|c| c.is_ascii_uppercase()) {
+                    let page = format!("{name}.md");
+                    assert!(
+                        root.join(&page).exists() || root.join("docs").join(&page).exists(),
+                        "{}: cites {page}, which the repository does not hold",
+                        at()
+                    );
+                }
+            }
+            // Relative paths that climb, where a file cites or includes one
+            // (string data such as a test's bad input is not a citation).
+            let cites = f.extension().is_none_or(|x| x != "rs")
+                || line.trim_start().starts_with("//")
+                || line.contains("include_")
+                || line.contains("#[path");
+            for (i, _) in line.match_indices("../").filter(|_| cites) {
+                // Only where a path starts, not inside a doubled climb.
+                if line[..i].chars().next_back().is_some_and(path_char) {
+                    continue;
+                }
+                let rel: String = line[i..].chars().take_while(|&c| path_char(c)).collect();
+                let mut resolved = dir.to_path_buf();
+                for part in rel.split('/').filter(|p| !p.is_empty() && *p != ".") {
+                    if part == ".." {
+                        resolved.pop();
+                    } else {
+                        resolved.push(part);
+                    }
+                }
                 assert!(
-                    !line.contains(b.as_str()),
-                    "{}:{}: points outside the repository ({b})",
-                    f.display(),
-                    n + 1
+                    resolved.starts_with(root) && resolved.exists(),
+                    "{}: {rel} points outside the repository",
+                    at()
                 );
             }
         }
