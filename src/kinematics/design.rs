@@ -268,6 +268,36 @@ pub enum Shorthand {
     },
 }
 
+impl Shorthand {
+    /// The keys both shorthands have, to read or set: r, R (m), the offset
+    /// (rad) and L.
+    pub fn common_mut(&mut self) -> (&mut f64, &mut f64, &mut f64, &mut Option<f64>) {
+        match self {
+            Shorthand::Rpr {
+                r,
+                big_r,
+                offset,
+                char_len,
+                ..
+            }
+            | Shorthand::Rrr {
+                r,
+                big_r,
+                offset,
+                char_len,
+                ..
+            } => (r, big_r, offset, char_len),
+        }
+    }
+
+    /// The same keys, read: `(r, R, offset, L)`.
+    pub fn common(&self) -> (f64, f64, f64, Option<f64>) {
+        let mut s = *self;
+        let (r, big_r, offset, char_len) = s.common_mut();
+        (*r, *big_r, *offset, *char_len)
+    }
+}
+
 /// What a design was built from: the paper's parameters, a shorthand, or
 /// nothing (a general mechanism).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -400,22 +430,7 @@ impl Design {
 
     /// A symmetric 3-RPR or 3-RRR (`docs/model.md`, "Symmetric designs").
     pub fn symmetric(s: &Shorthand) -> Result<Design, DesignError> {
-        let (r, big_r, offset, char_len) = match *s {
-            Shorthand::Rpr {
-                r,
-                big_r,
-                offset,
-                char_len,
-                ..
-            }
-            | Shorthand::Rrr {
-                r,
-                big_r,
-                offset,
-                char_len,
-                ..
-            } => (r, big_r, offset, char_len),
-        };
+        let (r, big_r, offset, char_len) = s.common();
         let r = check_length("r", r)?;
         let big_r = check_length("R", big_r)?;
         if !(offset.is_finite() && offset.abs() <= 1e6) {
@@ -785,15 +800,7 @@ fn strip_bound(strips: &[(V2, f64, f64)]) -> f64 {
         planes.push((-n, -(c - w)));
     }
     let big = 4.0 * LENGTHS.1;
-    let mut poly = vec![
-        V2::new(-big, -big),
-        V2::new(big, -big),
-        V2::new(big, big),
-        V2::new(-big, big),
-    ];
-    for (a, b) in planes {
-        poly = crate::kinematics::workspace::clip(&poly, a, b);
-    }
+    let poly = crate::kinematics::workspace::intersect_half_planes(&planes, big);
     let r = poly.iter().map(|v| v.norm()).fold(0.0, f64::max);
     if r >= 0.999 * big { f64::INFINITY } else { r }
 }

@@ -362,14 +362,19 @@ pub fn polygon(design: &Design, paper: &Paper) -> Vec<V2> {
             }
         }
     }
-    let big = 4.0 * design.scale();
+    intersect_half_planes(&planes, 4.0 * design.scale())
+}
+
+/// The polygon where every half-plane `a·p <= b` holds, clipped from the
+/// square of half-side `big` about O (counter-clockwise; empty if none).
+pub(crate) fn intersect_half_planes(planes: &[(V2, f64)], big: f64) -> Vec<V2> {
     let mut poly = vec![
         V2::new(-big, -big),
         V2::new(big, -big),
         V2::new(big, big),
         V2::new(-big, big),
     ];
-    for (a, b) in planes {
+    for &(a, b) in planes {
         poly = clip(&poly, a, b);
         if poly.is_empty() {
             break;

@@ -146,22 +146,7 @@ pub(super) fn with_keys(base: &Design, assign: &[(&str, f64)]) -> Result<Design,
             Design::build(&dp)
         }
         Origin::Shorthand(mut s) => {
-            let (r, big_r, offset, char_len) = match &mut s {
-                Shorthand::Rpr {
-                    r,
-                    big_r,
-                    offset,
-                    char_len,
-                    ..
-                }
-                | Shorthand::Rrr {
-                    r,
-                    big_r,
-                    offset,
-                    char_len,
-                    ..
-                } => (r, big_r, offset, char_len),
-            };
+            let (r, big_r, offset, char_len) = s.common_mut();
             for &(k, v) in assign {
                 match k {
                     "r" => *r = v,
