@@ -14,6 +14,9 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use isoloci::analysis::grid::Grid;
 use isoloci::analysis::maps::{Search, kappa_star_maps};
+use isoloci::app::progress::Silent;
+use isoloci::app::run::{RunOptions, run};
+use isoloci::app::scenario::Scenario;
 use isoloci::kinematics::workspace::{default_box, exact_area};
 use isoloci::parallel::Parallelism;
 use isoloci::{Design, RReading, WorkingMode};
@@ -69,5 +72,25 @@ fn sweep(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, figure_set, sweep);
+/// The figure set as a user runs it: `isoloci run benches/figure_set.toml`,
+/// six kappa_map studies with every file written.
+fn figure_set_end_to_end(c: &mut Criterion) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/figure_set.toml");
+    let scenario = Scenario::load(&path).expect("the benchmark's scenario loads");
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let out = dir.path().join("figure_set");
+    let par = Parallelism::all_cores().unwrap();
+    let options = RunOptions {
+        par: &par,
+        progress: &Silent,
+    };
+    let mut group = c.benchmark_group("maps");
+    group.sample_size(10).measurement_time(Duration::from_secs(20));
+    group.bench_function("figure_set_end_to_end", |b| {
+        b.iter(|| black_box(run(&scenario, &out, &options, |_| {}).expect("the run completes")))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, figure_set, figure_set_end_to_end, sweep);
 criterion_main!(benches);

@@ -6,6 +6,7 @@
 //! - 2026-12-13: single 5.5 M poses/s (181 ns); paired 10.6 M poses/s (94 ns).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use isoloci::cpu::Isa;
 use isoloci::{Design, Pose, WorkingMode};
 use std::hint::black_box;
 
@@ -59,6 +60,32 @@ fn bench(c: &mut Criterion) {
             black_box(acc)
         })
     });
+    // The kernel the maps use now: P poses per call through the widest
+    // instruction set here (src/cpu.rs), one mode per batch; and each
+    // instruction set by name. The paired path above is the old kernel,
+    // kept as the reference: compare this build's batch with the paired
+    // figure of a build with `-C target-cpu=native` (README, "Performance").
+    let by_mode: Vec<(WorkingMode, Vec<Pose>)> = WorkingMode::ALL
+        .iter()
+        .map(|&m| (m, set.iter().filter(|p| p.1 == m).map(|p| p.0).collect()))
+        .collect();
+    for isa in Isa::available() {
+        g.bench_function(format!("ik_and_three_kappas_batch_{}", isa.name()), |b| {
+            b.iter(|| {
+                let mut acc = 0.0;
+                for (mode, poses) in &by_mode {
+                    for k in design
+                        .kappas_batch_on(isa, black_box(poses), *mode, [true; 3])
+                        .into_iter()
+                        .flatten()
+                    {
+                        acc += k[0] + k[1] + k[2];
+                    }
+                }
+                black_box(acc)
+            })
+        });
+    }
     g.finish();
 }
 

@@ -3,6 +3,7 @@
 
 pub mod analysis;
 pub mod app;
+pub mod cpu;
 pub mod kinematics;
 pub mod parallel;
 pub mod plot;

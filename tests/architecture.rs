@@ -50,12 +50,14 @@ fn code_lines(file: &Path) -> Vec<(usize, String)> {
 fn each_layer_imports_only_the_layers_below() {
     let allowed = |from: &str| -> &'static [&'static str] {
         match from {
-            "kinematics" => &["kinematics"],
+            // `cpu` (instruction-set dispatch) sits below everything.
+            "cpu" => &["cpu"],
+            "kinematics" => &["kinematics", "cpu"],
             "parallel" => &["parallel"],
-            "analysis" => &["analysis", "kinematics", "parallel"],
-            "sim" => &["sim", "kinematics", "parallel"],
-            "plot" => &["plot", "analysis", "kinematics"],
-            _ => &["app", "plot", "sim", "analysis", "kinematics", "parallel"],
+            "analysis" => &["analysis", "kinematics", "parallel", "cpu"],
+            "sim" => &["sim", "kinematics", "parallel", "cpu"],
+            "plot" => &["plot", "analysis", "kinematics", "cpu"],
+            _ => &["app", "plot", "sim", "analysis", "kinematics", "parallel", "cpu"],
         }
     };
     let mut bad = Vec::new();

@@ -6,7 +6,8 @@
 //! are bit-identical whatever the thread count; global indices converge.
 
 use isoloci::analysis::grid::Grid;
-use isoloci::analysis::maps::{Search, kappa_star_at, kappa_star_maps};
+use isoloci::analysis::maps::{MapSet, Search, kappa_star_at, kappa_star_maps, kappa_star_maps_on};
+use isoloci::cpu::Isa;
 use isoloci::kinematics::geometry::wrap_angle;
 use isoloci::kinematics::workspace::{default_box, exact_area, reach_at};
 use isoloci::parallel::Parallelism;
@@ -210,6 +211,67 @@ fn maps_are_bit_identical_whatever_the_thread_count() {
         one.mean_kappa_xyt().map(f64::to_bits),
         two.mean_kappa_xyt().map(f64::to_bits)
     );
+}
+
+/// The bits of every map, theta map and integral of a set.
+fn bits(set: &MapSet) -> Vec<u64> {
+    let mut v: Vec<u64> = set
+        .maps
+        .iter()
+        .flat_map(|m| m.kappa.iter().chain(&m.theta).map(|x| x.to_bits()))
+        .collect();
+    v.extend(set.theta_integral.map(f64::to_bits));
+    v.push(set.theta_measure.to_bits());
+    v
+}
+
+#[test]
+fn maps_are_bit_identical_on_every_instruction_set_and_whatever_else_is_asked() {
+    // Every family (the paper's 3-PRR takes the closed-form reach, the
+    // others the bands), every instruction set this CPU runs (8, 4 and 2
+    // poses per kernel call), and each matrix alone against all three:
+    // the same bits, as src/cpu.rs argues.
+    let par = Parallelism::threads(2).unwrap();
+    let isas = Isa::available();
+    println!(
+        "instruction sets here: {:?}",
+        isas.iter().map(|i| i.name()).collect::<Vec<_>>()
+    );
+    for (name, d) in designs::every_family() {
+        let [x0, x1, y0, y1] = default_box(&d);
+        let grid = Grid::new(x0, x1, y0, y1, 15, 13);
+        let mode = *d.modes().last().expect("a design has a working mode");
+        let all = kappa_star_maps_on(
+            Isa::BASELINE,
+            &d,
+            mode,
+            grid,
+            &Search::default(),
+            &par,
+            &|_| {},
+            [true; 3],
+        )
+        .unwrap();
+        assert!(
+            all.maps[0].kappa.iter().any(|k| k.is_finite()),
+            "{name}: nothing reachable"
+        );
+        for &isa in &isas {
+            let set = kappa_star_maps_on(isa, &d, mode, grid, &Search::default(), &par, &|_| {}, [true; 3]).unwrap();
+            assert_eq!(bits(&set), bits(&all), "{name} on {}", isa.name());
+            for m in 0..3 {
+                let which = std::array::from_fn(|s| s == m);
+                let one = kappa_star_maps_on(isa, &d, mode, grid, &Search::default(), &par, &|_| {}, which).unwrap();
+                assert_eq!(
+                    bits(&one),
+                    bits(&all.only(which)),
+                    "{name} on {}, matrix {m} alone",
+                    isa.name()
+                );
+                assert!(one.maps[(m + 1) % 3].kappa.iter().all(|k| k.is_nan()));
+            }
+        }
+    }
 }
 
 #[test]

@@ -224,3 +224,39 @@ resolution = 23
         );
     }
 }
+
+#[test]
+fn studies_sharing_a_map_write_what_each_writes_alone() {
+    // Six studies over one grid (two kappa_map, panels of both modes, the
+    // global indices at the map's resolution, a map of another grid): the
+    // run computes each (mode, grid) once for every matrix asked, and each
+    // study's files must be byte for byte those of the study run alone.
+    // (A kappa_map's box makes its grid; the indices use the default box,
+    // so `shared` below shares with them through the default box too.)
+    let studies = [
+        "name = \"a1\"\nkind = \"kappa_map\"\nmatrix = \"A\"\nmode = 1\nresolution = 17",
+        "name = \"k1\"\nkind = \"kappa_map\"\nmatrix = \"K\"\nmode = 1\nresolution = 17",
+        "name = \"panels\"\nkind = \"kappa_map_panels\"\nmatrix = \"B\"\nresolution = 17",
+        "name = \"gi\"\nkind = \"global_indices\"\nmatrix = \"K\"\nmode = 2\nresolution = 17",
+        "name = \"other\"\nkind = \"kappa_map\"\nmatrix = \"A\"\nmode = 1\nresolution = 13",
+        "name = \"a2\"\nkind = \"kappa_map\"\nmatrix = \"A\"\nmode = 2\nresolution = 17",
+    ];
+    let all: String = studies.iter().map(|s| format!("\n[[study]]\n{s}\n")).collect();
+    let (_d, together, _) = run(&format!("{DESIGN}{all}"));
+    for s in studies {
+        let (_d, alone, summary) = run(&format!("{DESIGN}\n[[study]]\n{s}\n"));
+        let files = summary["studies"][0]["files"].as_array().unwrap().clone();
+        assert!(files.len() >= 2, "{s}: {files:?}");
+        for f in files {
+            let f = f.as_str().unwrap();
+            let (a, b) = (
+                std::fs::read(alone.join(f)).unwrap(),
+                std::fs::read(together.join(f)).unwrap(),
+            );
+            assert!(
+                a == b,
+                "{f} differs between the study alone and in the run that shares its maps"
+            );
+        }
+    }
+}

@@ -21,11 +21,12 @@
 //! bit for bit whatever the number of threads.
 
 use crate::analysis::grid::{Grid, KappaMap, Matrix};
-use crate::analysis::optimize::brent_max;
+use crate::analysis::optimize::{Objective, brent_max_of};
+use crate::cpu::{Isa, multiversion};
 use crate::kinematics::design::Design;
 use crate::kinematics::error::DesignError;
 use crate::kinematics::geometry::{Pose, wrap_angle};
-use crate::kinematics::jacobian::Jacobians;
+use crate::kinematics::jacobian::kappas_chunked;
 use crate::kinematics::mode::WorkingMode;
 use crate::kinematics::workspace::{Interval, reach_at};
 use crate::parallel::Parallelism;
@@ -83,26 +84,30 @@ fn better(cand: (f64, f64), best: (f64, f64)) -> bool {
     a < b - 1e-12 || ((a - b).abs() <= 1e-12 && cand.1 > best.1)
 }
 
-/// The three kappas at orientation `t` (unwrapped) of point (x, y).
-#[inline]
-fn kappas_at(design: &Design, mode: WorkingMode, x: f64, y: f64, t: f64, pin: f64) -> Option<[f64; 3]> {
-    Some(
-        design
-            .jacobians_pinned(Pose::new(x, y, wrap_angle(t)), mode, pin)?
-            .kappas(),
-    )
+/// One matrix's kappa over the orientations at (x, y), the refinement's
+/// objective (a type, not a closure, so that it is compiled into the map
+/// rows' instruction-set versions: `crate::cpu`).
+struct KappaAt<'a> {
+    design: &'a Design,
+    mode: WorkingMode,
+    x: f64,
+    y: f64,
+    pin: f64,
+    m: Matrix,
 }
 
-/// One matrix's kappa at orientation `t` (the refinement's objective).
-#[inline]
-fn kappa_one(design: &Design, mode: WorkingMode, x: f64, y: f64, t: f64, pin: f64, m: Matrix) -> f64 {
-    match design.jacobians_pinned(Pose::new(x, y, wrap_angle(t)), mode, pin) {
-        Some(j) => match m {
-            Matrix::A => j.kappa_a(),
-            Matrix::B => j.kappa_b(),
-            Matrix::K => j.kappa_k(),
-        },
-        None => f64::NAN,
+impl Objective for KappaAt<'_> {
+    #[inline(always)]
+    fn at(&mut self, t: f64) -> f64 {
+        let pose = Pose::new(self.x, self.y, wrap_angle(t));
+        match self.design.jacobians_pinned(pose, self.mode, self.pin) {
+            Some(j) => match self.m {
+                Matrix::A => j.kappa_a(),
+                Matrix::B => j.kappa_b(),
+                Matrix::K => j.kappa_k(),
+            },
+            None => f64::NAN,
+        }
     }
 }
 
@@ -112,9 +117,26 @@ pub fn kappa_star_at(design: &Design, mode: WorkingMode, x: f64, y: f64, search:
     kappa_star_at_for(design, mode, x, y, search, [true; 3])
 }
 
-/// [`kappa_star_at`] refining only the matrices flagged in `which`
-/// (`[Abar, B, Kbar]`); the others get NaN.
+/// [`kappa_star_at`] for the matrices flagged in `which` (`[Abar, B,
+/// Kbar]`) only: the others' kappa*, theta and integral are NaN, and cost
+/// nothing. Those asked for are the same bits whatever else is asked.
 pub fn kappa_star_at_for(
+    design: &Design,
+    mode: WorkingMode,
+    x: f64,
+    y: f64,
+    search: &Search,
+    which: [bool; 3],
+) -> Option<PointResult> {
+    point_on(Isa::best(), design, mode, x, y, search, which)
+}
+
+multiversion!(fn point_on => point(design: &Design, mode: WorkingMode, x: f64, y: f64, search: &Search, which: [bool; 3]) -> Option<PointResult>);
+
+/// [`kappa_star_at_for`] with the scan evaluated P orientations per kernel
+/// call (`L = 2·P`).
+#[inline(always)]
+fn point<const P: usize, const L: usize>(
     design: &Design,
     mode: WorkingMode,
     x: f64,
@@ -129,18 +151,18 @@ pub fn kappa_star_at_for(
     let mut best = [(f64::NEG_INFINITY, f64::NAN); 3];
     let mut integral = [0.0; 3];
     let n = search.samples.max(2);
-    let mut ts = Vec::with_capacity(n + 1);
-    let mut vals: Vec<[f64; 3]> = Vec::with_capacity(n + 1);
+    let mut ts = Vec::with_capacity(n + P);
+    let mut vals: Vec<[f64; 3]> = Vec::with_capacity(n + P);
     for iv in &o.intervals {
-        scan(design, mode, x, y, iv, n, pin, &mut ts, &mut vals);
+        scan::<P, L>(design, mode, x, y, iv, n, pin, which, &mut ts, &mut vals);
         let h = (iv.t1 - iv.t0) / n as f64;
         for s in 0..3 {
-            // Trapezoid rule over the interval for the (x, y, theta) mean.
-            let sum: f64 = vals.iter().map(|v| v[s]).sum::<f64>() - 0.5 * (vals[0][s] + vals[n][s]);
-            integral[s] += sum * h;
             if !which[s] {
                 continue;
             }
+            // Trapezoid rule over the interval for the (x, y, theta) mean.
+            let sum: f64 = vals.iter().map(|v| v[s]).sum::<f64>() - 0.5 * (vals[0][s] + vals[n][s]);
+            integral[s] += sum * h;
             refine(
                 design,
                 mode,
@@ -155,23 +177,24 @@ pub fn kappa_star_at_for(
             );
         }
     }
-    let best = std::array::from_fn(|s| {
-        if which[s] {
-            (best[s].0, wrap_angle(best[s].1))
-        } else {
-            (f64::NAN, f64::NAN)
-        }
-    });
-    Some(PointResult {
-        best,
-        integral,
+    let mut out = PointResult {
+        best: [(f64::NAN, f64::NAN); 3],
+        integral: [f64::NAN; 3],
         measure: o.measure,
-    })
+    };
+    for s in (0..3).filter(|&s| which[s]) {
+        out.best[s] = (best[s].0, wrap_angle(best[s].1));
+        out.integral[s] = integral[s];
+    }
+    Some(out)
 }
 
-/// Samples the interval at n + 1 orientations (ends pinned).
+/// Samples the interval at n + 1 orientations (ends pinned), P per kernel
+/// call; an unreachable sample (a rounding error past a pinned end) counts
+/// as kappa = 0.
 #[allow(clippy::too_many_arguments)]
-fn scan(
+#[inline(always)]
+fn scan<const P: usize, const L: usize>(
     design: &Design,
     mode: WorkingMode,
     x: f64,
@@ -179,6 +202,7 @@ fn scan(
     iv: &Interval,
     n: usize,
     pin: f64,
+    which: [bool; 3],
     ts: &mut Vec<f64>,
     vals: &mut Vec<[f64; 3]>,
 ) {
@@ -186,36 +210,22 @@ fn scan(
     vals.clear();
     let h = (iv.t1 - iv.t0) / n as f64;
     ts.extend((0..=n).map(|k| if k == n { iv.t1 } else { iv.t0 + k as f64 * h }));
-    let mut k = 0;
-    while k + 1 < ts.len() {
-        let p = [
-            Pose::new(x, y, wrap_angle(ts[k])),
-            Pose::new(x, y, wrap_angle(ts[k + 1])),
-        ];
-        match (
-            design.jacobians_pinned(p[0], mode, pin),
-            design.jacobians_pinned(p[1], mode, pin),
-        ) {
-            (Some(a), Some(b)) => {
-                let [ka, kb] = Jacobians::kappas_pair(&a, &b);
-                vals.push(ka);
-                vals.push(kb);
-            }
-            (a, b) => {
-                vals.push(a.map_or([0.0; 3], |j| j.kappas()));
-                vals.push(b.map_or([0.0; 3], |j| j.kappas()));
-            }
-        }
-        k += 2;
-    }
-    if k < ts.len() {
-        vals.push(kappas_at(design, mode, x, y, ts[k], pin).unwrap_or([0.0; 3]));
-    }
+    let zero = which.map(|w| if w { 0.0 } else { f64::NAN });
+    kappas_chunked::<P, L>(
+        design,
+        mode,
+        pin,
+        ts.len(),
+        |k| Pose::new(x, y, wrap_angle(ts[k])),
+        which,
+        |v| vals.push(v.unwrap_or(zero)),
+    );
 }
 
 /// Refines the sampled local maxima of matrix `m` that could beat the best
 /// sample, updating `best`.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn refine(
     design: &Design,
     mode: WorkingMode,
@@ -252,14 +262,15 @@ fn refine(
         let lo = ts[k.saturating_sub(1)];
         let hi = ts[(k + 1).min(n)];
         if hi > lo {
-            let (t, k) = brent_max(
-                |t| kappa_one(design, mode, x, y, t, pin, m),
-                lo,
-                hi,
-                ts[k],
-                vk,
-                search.xtol,
-            );
+            let objective = KappaAt {
+                design,
+                mode,
+                x,
+                y,
+                pin,
+                m,
+            };
+            let (t, k) = brent_max_of(objective, lo, hi, ts[k], vk, search.xtol);
             if better((k, t), *best) {
                 *best = (k, t);
             }
@@ -281,8 +292,8 @@ pub fn kappa_star_maps(
     kappa_star_maps_for(design, mode, grid, search, par, progress, [true; 3])
 }
 
-/// [`kappa_star_maps`] for the matrices flagged in `which` only (the others'
-/// maps are NaN; the (x, y, theta) integrals are computed for all three).
+/// [`kappa_star_maps`] for the matrices flagged in `which` only: the
+/// others' maps and (x, y, theta) integrals are NaN, and cost nothing.
 pub fn kappa_star_maps_for(
     design: &Design,
     mode: WorkingMode,
@@ -292,13 +303,24 @@ pub fn kappa_star_maps_for(
     progress: &(dyn Fn(usize) + Sync),
     which: [bool; 3],
 ) -> Result<MapSet, DesignError> {
+    kappa_star_maps_on(Isa::best(), design, mode, grid, search, par, progress, which)
+}
+
+/// [`kappa_star_maps_for`] with the rows compiled for `isa` (the same bits
+/// on every [`Isa`]; `crate::cpu`).
+#[allow(clippy::too_many_arguments)]
+pub fn kappa_star_maps_on(
+    isa: Isa,
+    design: &Design,
+    mode: WorkingMode,
+    grid: Grid,
+    search: &Search,
+    par: &Parallelism,
+    progress: &(dyn Fn(usize) + Sync),
+    which: [bool; 3],
+) -> Result<MapSet, DesignError> {
     let rows = |j: usize| -> Vec<Option<PointResult>> {
-        let out = (0..grid.nx)
-            .map(|i| {
-                let (x, y) = grid.centre(i, j);
-                kappa_star_at_for(design, mode, x, y, search, which)
-            })
-            .collect();
+        let out = row_on(isa, design, mode, &grid, j, search, which);
         progress(grid.nx);
         out
     };
@@ -308,7 +330,28 @@ pub fn kappa_star_maps_for(
         mode,
         grid,
         cells.into_iter().flatten().collect(),
+        which,
     ))
+}
+
+multiversion!(fn row_on => row(design: &Design, mode: WorkingMode, grid: &Grid, j: usize, search: &Search, which: [bool; 3]) -> Vec<Option<PointResult>>);
+
+/// Grid row `j` of the kappa* maps, P orientations per kernel call.
+#[inline(always)]
+fn row<const P: usize, const L: usize>(
+    design: &Design,
+    mode: WorkingMode,
+    grid: &Grid,
+    j: usize,
+    search: &Search,
+    which: [bool; 3],
+) -> Vec<Option<PointResult>> {
+    let mut out = Vec::with_capacity(grid.nx);
+    for i in 0..grid.nx {
+        let (x, y) = grid.centre(i, j);
+        out.push(point::<P, L>(design, mode, x, y, search, which));
+    }
+    out
 }
 
 /// The three kappa* maps of one mode with the (x, y, theta) integrals.
@@ -321,10 +364,19 @@ pub struct MapSet {
     pub theta_integral: [f64; 3],
     /// Sum over reachable cells of the measure of reachable theta (rad).
     pub theta_measure: f64,
+    /// The matrices computed (`[Abar, B, Kbar]`); the others' maps and
+    /// integrals are NaN.
+    pub which: [bool; 3],
 }
 
 impl MapSet {
-    fn assemble(design: &Design, mode: WorkingMode, grid: Grid, cells: Vec<Option<PointResult>>) -> MapSet {
+    fn assemble(
+        design: &Design,
+        mode: WorkingMode,
+        grid: Grid,
+        cells: Vec<Option<PointResult>>,
+        which: [bool; 3],
+    ) -> MapSet {
         let mut kappa = [
             vec![f64::NAN; grid.len()],
             vec![f64::NAN; grid.len()],
@@ -359,7 +411,27 @@ impl MapSet {
             maps: [map(Matrix::A, ka, ta), map(Matrix::B, kb, tb), map(Matrix::K, kk, tk)],
             theta_integral,
             theta_measure,
+            which,
         }
+    }
+
+    /// Whether matrix slot `m` (0 Abar, 1 B, 2 Kbar) was computed.
+    pub fn has(&self, m: usize) -> bool {
+        self.which[m]
+    }
+
+    /// The set as computing only `which` would give it: the other maps and
+    /// integrals NaN (those of `which` must have been computed).
+    pub fn only(&self, which: [bool; 3]) -> MapSet {
+        debug_assert!((0..3).all(|m| !which[m] || self.which[m]));
+        let mut set = self.clone();
+        for m in (0..3).filter(|&m| !which[m]) {
+            set.maps[m].kappa.fill(f64::NAN);
+            set.maps[m].theta.fill(f64::NAN);
+            set.theta_integral[m] = f64::NAN;
+        }
+        set.which = which;
+        set
     }
 
     /// Mean of kappa* over the reachable cells (the paper's kappa-bar), per
@@ -425,12 +497,19 @@ pub fn global_indices(
     let grid = Grid::new(x0, x1, y0, y1, n, n);
     let which = Matrix::ALL.map(|m| m == matrix);
     let set = kappa_star_maps_for(design, mode, grid, search, par, progress, which)?;
-    Ok(Indices {
-        resolution: n,
-        s_grid: set.grid_area(),
-        kappa_mean: set.mean_kappa_star()[matrix.slot()],
-        kappa_mean_xyt: set.mean_kappa_xyt()[matrix.slot()],
-    })
+    Ok(Indices::of(&set, matrix))
+}
+
+impl Indices {
+    /// The indices of `matrix` from its maps (on an n×n grid).
+    pub fn of(set: &MapSet, matrix: Matrix) -> Indices {
+        Indices {
+            resolution: set.maps[0].grid.nx,
+            s_grid: set.grid_area(),
+            kappa_mean: set.mean_kappa_star()[matrix.slot()],
+            kappa_mean_xyt: set.mean_kappa_xyt()[matrix.slot()],
+        }
+    }
 }
 
 /// kappa of each matrix at a fixed orientation `theta` (rad) over the grid.

@@ -110,8 +110,32 @@ pub fn nelder_mead<const N: usize>(
 /// parabolic steps), started at `x0` inside with `f(x0) = f0`, to an interval
 /// width of about `xtol`. Returns `(x, f(x))`, the best point evaluated
 /// (never worse than `x0`). Works on kinked (non-smooth) maxima too, at the
-/// golden-section rate.
-pub fn brent_max(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, x0: f64, f0: f64, xtol: f64) -> (f64, f64) {
+/// golden-section rate. Always inlined: it runs inside the map rows'
+/// instruction-set versions (`crate::cpu`).
+#[inline(always)]
+pub fn brent_max(f: impl FnMut(f64) -> f64, a: f64, b: f64, x0: f64, f0: f64, xtol: f64) -> (f64, f64) {
+    brent_max_of(f, a, b, x0, f0, xtol)
+}
+
+/// A function of one variable, for [`brent_max_of`]. A closure is one; a
+/// type of its own with an `#[inline(always)]` [`Objective::at`] is compiled
+/// into the caller's instruction-set version (`crate::cpu`: a closure's
+/// body is compiled on its own, for the baseline).
+pub trait Objective {
+    /// The value at `x`.
+    fn at(&mut self, x: f64) -> f64;
+}
+
+impl<F: FnMut(f64) -> f64> Objective for F {
+    #[inline(always)]
+    fn at(&mut self, x: f64) -> f64 {
+        self(x)
+    }
+}
+
+/// [`brent_max`] of an [`Objective`].
+#[inline(always)]
+pub fn brent_max_of(mut f: impl Objective, a: f64, b: f64, x0: f64, f0: f64, xtol: f64) -> (f64, f64) {
     const CGOLD: f64 = 0.381_966_011_250_105_1;
     let (mut a, mut b) = (a.min(b), a.max(b));
     // Minimise g = -f.
@@ -151,7 +175,7 @@ pub fn brent_max(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, x0: f64, f0: f64
             d = CGOLD * e;
         }
         let u = if d.abs() >= tol1 { x + d } else { x + tol1.copysign(d) };
-        let fu = -f(u);
+        let fu = -f.at(u);
         let fu = if fu.is_nan() { f64::INFINITY } else { fu };
         if fu <= fx {
             if u >= x {

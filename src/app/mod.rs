@@ -2,6 +2,7 @@
 //! that writes their results, and the output for people. The file formats
 //! (serde) live here and only here.
 
+pub mod csv;
 pub mod eval;
 pub mod format;
 pub mod keys;

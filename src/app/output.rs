@@ -32,7 +32,6 @@
 //! - Parent folders the run had to create are removed again if it fails.
 
 use serde::Serialize;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// An I/O failure, with the path it concerns.
@@ -46,60 +45,14 @@ pub struct IoError {
     pub error: std::io::Error,
 }
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> IoError + '_ {
+pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> IoError + '_ {
     move |error| IoError {
         path: path.to_path_buf(),
         error,
     }
 }
 
-/// A CSV table built in memory (results here are small) and written at once.
-#[derive(Debug, Clone)]
-pub struct Csv {
-    text: String,
-    columns: usize,
-}
-
-impl Csv {
-    /// A table with the given header.
-    pub fn new(header: &[&str]) -> Csv {
-        Csv {
-            text: header.join(",") + "\n",
-            columns: header.len(),
-        }
-    }
-
-    /// Appends a row; each cell is already formatted ([`num`], [`flag`], text).
-    pub fn row(&mut self, cells: &[String]) {
-        debug_assert_eq!(cells.len(), self.columns, "CSV row width");
-        let escaped: Vec<String> = cells
-            .iter()
-            .map(|c| {
-                if c.contains([',', '"', '\n']) {
-                    format!("\"{}\"", c.replace('"', "\"\""))
-                } else {
-                    c.clone()
-                }
-            })
-            .collect();
-        let _ = writeln!(self.text, "{}", escaped.join(","));
-    }
-
-    /// Writes the table to `path`.
-    pub fn write(&self, path: &Path) -> Result<(), IoError> {
-        std::fs::write(path, &self.text).map_err(io(path))
-    }
-}
-
-/// A number for CSV: shortest round-trip decimal, `NaN` for missing values.
-pub fn num(v: f64) -> String {
-    if v.is_nan() { "NaN".into() } else { format!("{v}") }
-}
-
-/// A boolean for CSV.
-pub fn flag(b: bool) -> String {
-    if b { "true".into() } else { "false".into() }
-}
+pub use crate::app::csv::{Csv, flag, num, push_num};
 
 /// Writes `value` as pretty JSON to `path` with the keys of every object in
 /// alphabetical order (non-finite numbers become null): the form of the

@@ -5,7 +5,7 @@
 use crate::app::output::{IoError, OutputError, Refused, Staging, write_json};
 use crate::app::progress::Progress;
 use crate::app::scenario::{DesignTable, Scenario};
-use crate::app::study::{Ctx, StudyError, StudyOutput, run_study};
+use crate::app::study::{Ctx, MapCache, StudyError, StudyOutput, run_study};
 use crate::parallel::Parallelism;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -134,7 +134,9 @@ pub fn run(
         .collect();
     let mut studies = Vec::new();
     let n = scenario.studies.len();
+    let maps = MapCache::new(scenario.studies.iter().map(|s| s.map_needs()).collect());
     for (i, spec) in scenario.studies.iter().enumerate() {
+        maps.enter(i);
         on_event(Event::Study {
             index: i + 1,
             of: n,
@@ -146,6 +148,7 @@ pub fn run(
             dir: staging.dir(),
             par: options.par,
             progress: options.progress,
+            maps: &maps,
         };
         let mut output = run_study(&ctx, spec.as_ref()).map_err(|why| RunError::Study {
             name: spec.name().to_string(),

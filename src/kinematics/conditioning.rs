@@ -115,15 +115,20 @@ pub fn kappa(m: &Matrix3<f64>) -> f64 {
 }
 
 /// [`kappa`] of the matrix with rows `m[0]`, `m[1]`, `m[2]`.
-#[inline]
+#[inline(always)]
 pub fn kappa_rows(m: &[[f64; 3]; 3]) -> f64 {
-    kappa_rows_pair(m, m)[0]
+    // One lane: the refinement's single evaluations (the same bits as a
+    // lane of the wider kernels).
+    match unit_scaled(m) {
+        Ok(a) => kappa_unit::<1, 2>([&a])[0],
+        Err(v) => v,
+    }
 }
 
 /// [`kappa`] of two matrices at once (rows given). The work for the two is
 /// done in lock-step, which lets the compiler use SIMD and the CPU overlap
 /// the long dependency chains: about twice the throughput of two calls.
-#[inline]
+#[inline(always)]
 pub fn kappa_rows_pair(m1: &[[f64; 3]; 3], m2: &[[f64; 3]; 3]) -> [f64; 2] {
     match (unit_scaled(m1), unit_scaled(m2)) {
         (Ok(a), Ok(b)) => kappa_pair_unit(&a, &b),
@@ -140,19 +145,27 @@ pub fn kappa_rows_pair(m1: &[[f64; 3]; 3], m2: &[[f64; 3]; 3]) -> [f64; 2] {
 #[inline(always)]
 fn unit_scaled(m: &[[f64; 3]; 3]) -> Result<[[f64; 3]; 3], f64> {
     let mut big = 0.0f64;
+    let mut nan = false;
     for row in m {
         for v in row {
             big = big.max(v.abs());
+            nan |= v.is_nan();
         }
     }
-    if !big.is_finite() || m.iter().flatten().any(|v| v.is_nan()) {
+    if !big.is_finite() || nan {
         return Err(f64::NAN);
     }
     if big == 0.0 {
         return Err(0.0);
     }
     let s = inverse_power_of_two(big);
-    Ok(std::array::from_fn(|i| std::array::from_fn(|j| m[i][j] * s)))
+    let mut out = *m;
+    for row in &mut out {
+        for v in row {
+            *v *= s;
+        }
+    }
+    Ok(out)
 }
 
 /// `2^-e` with e the binary exponent of `v` (> 0, finite), so that `v·2^-e`
@@ -183,27 +196,43 @@ pub(crate) fn kappa_pair_unit(m1: &[[f64; 3]; 3], m2: &[[f64; 3]; 3]) -> [f64; 2
 #[inline(always)]
 pub(crate) fn kappa_unit<const N: usize, const L: usize>(ms: [&[[f64; 3]; 3]; N]) -> [f64; N] {
     debug_assert_eq!(L, 2 * N);
+    // Plain loops over pre-filled arrays throughout: `std::array::from_fn`
+    // writes element by element behind a guard, which keeps the compiler
+    // from vectorising across lanes (measured: a quarter of the kernel's
+    // time went to it).
     type Lanes<const N: usize> = [f64; N];
-    let a: [[Lanes<N>; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| std::array::from_fn(|l| ms[l][i][j])));
-    // Cofactor C_ij = a[r0][c0]·a[r1][c1] - a[r0][c1]·a[r1][c0] as hi + lo
-    // lanes (Kahan); adj M = Cᵀ has the singular values of C.
-    let cof = |r0: usize, r1: usize, c0: usize, c1: usize| -> (Lanes<N>, Lanes<N>) {
-        let mut hi = [0.0; N];
-        let mut lo = [0.0; N];
-        for l in 0..N {
-            (hi[l], lo[l]) = diff_prod(a[r0][c0][l], a[r1][c1][l], a[r0][c1][l], a[r1][c0][l]);
+    let mut a: [[Lanes<N>; 3]; 3] = [[[0.0; N]; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            for l in 0..N {
+                a[i][j][l] = ms[l][i][j];
+            }
         }
-        (hi, lo)
-    };
-    let add = |(hi, lo): (Lanes<N>, Lanes<N>)| -> Lanes<N> { std::array::from_fn(|l| hi[l] + lo[l]) };
-    let (c00, l00) = cof(1, 2, 1, 2);
-    let (c01, l01) = cof(1, 2, 2, 0);
-    let (c02, l02) = cof(1, 2, 0, 1);
-    let c = [
-        [add((c00, l00)), add((c01, l01)), add((c02, l02))],
-        [add(cof(2, 0, 1, 2)), add(cof(2, 0, 2, 0)), add(cof(2, 0, 0, 1))],
-        [add(cof(0, 1, 1, 2)), add(cof(0, 1, 2, 0)), add(cof(0, 1, 0, 1))],
+    }
+    // Cofactor C_ij = a[r0][c0]·a[r1][c1] - a[r0][c1]·a[r1][c0] as hi + lo
+    // lanes (Kahan); adj M = Cᵀ has the singular values of C. `c` holds
+    // hi + lo; row 0's lo parts are kept for the determinant.
+    const COF: [[(usize, usize, usize, usize); 3]; 3] = [
+        [(1, 2, 1, 2), (1, 2, 2, 0), (1, 2, 0, 1)],
+        [(2, 0, 1, 2), (2, 0, 2, 0), (2, 0, 0, 1)],
+        [(0, 1, 1, 2), (0, 1, 2, 0), (0, 1, 0, 1)],
     ];
+    let mut c: [[Lanes<N>; 3]; 3] = [[[0.0; N]; 3]; 3];
+    let mut c0_hi: [Lanes<N>; 3] = [[0.0; N]; 3];
+    let mut c0_lo: [Lanes<N>; 3] = [[0.0; N]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            let (r0, r1, k0, k1) = COF[i][j];
+            for l in 0..N {
+                let (hi, lo) = diff_prod(a[r0][k0][l], a[r1][k1][l], a[r0][k1][l], a[r1][k0][l]);
+                c[i][j][l] = hi + lo;
+                if i == 0 {
+                    c0_hi[j][l] = hi;
+                    c0_lo[j][l] = lo;
+                }
+            }
+        }
+    }
     // det M = sum_j a_0j C_0j. The three terms are ~sigma_1²·sigma_2 and
     // cancel down to sigma_1·sigma_2·sigma_3, so with cofactors good to u
     // (relative) det carries an error of up to ~2u·S/|det|, S = sum |a_0j C_0j|
@@ -213,35 +242,39 @@ pub(crate) fn kappa_unit<const N: usize, const L: usize>(ms: [&[[f64; 3]; 3]; N]
     let mut det = [0.0; N];
     let mut cancels = [false; N];
     for l in 0..N {
-        let (p0, e0) = two_prod(a[0][0][l], c00[l]);
-        let (p1, e1) = two_prod(a[0][1][l], c01[l]);
-        let (p2, e2) = two_prod(a[0][2][l], c02[l]);
+        let (p0, e0) = two_prod(a[0][0][l], c0_hi[0][l]);
+        let (p1, e1) = two_prod(a[0][1][l], c0_hi[1][l]);
+        let (p2, e2) = two_prod(a[0][2][l], c0_hi[2][l]);
         let (s01, t01) = two_sum(p0, p1);
         let (s012, t012) = two_sum(s01, p2);
-        let tail = e0 + e1 + e2 + t01 + t012 + a[0][0][l] * l00[l] + a[0][1][l] * l01[l] + a[0][2][l] * l02[l];
+        let tail =
+            e0 + e1 + e2 + t01 + t012 + a[0][0][l] * c0_lo[0][l] + a[0][1][l] * c0_lo[1][l] + a[0][2][l] * c0_lo[2][l];
         det[l] = (s012 + tail).abs();
         cancels[l] = p0.abs() + p1.abs() + p2.abs() > 16.0 * det[l];
     }
     for l in 0..N {
         if cancels[l] {
-            det[l] = det_dd([0, 1, 2].map(|i| [0, 1, 2].map(|j| a[i][j][l])));
+            let m = [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[i][j][l]));
+            det[l] = det_dd(m);
         }
     }
     // Gram matrices of columns, [g00, g11, g22, g01, g02, g12]: lanes 0..N
     // for M, N..2N for C.
     const PAIRS: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
-    let g: [[f64; L]; 6] = std::array::from_fn(|e| {
-        let (j, k) = PAIRS[e];
-        std::array::from_fn(|lane| {
-            let (m, l) = if lane < N { (&a, lane) } else { (&c, lane - N) };
-            m[0][j][l] * m[0][k][l] + m[1][j][l] * m[1][k][l] + m[2][j][l] * m[2][k][l]
-        })
-    });
+    let mut g = [[0.0; L]; 6];
+    for (e, &(j, k)) in PAIRS.iter().enumerate() {
+        for l in 0..N {
+            g[e][l] = a[0][j][l] * a[0][k][l] + a[1][j][l] * a[1][k][l] + a[2][j][l] * a[2][k][l];
+            g[e][N + l] = c[0][j][l] * c[0][k][l] + c[1][j][l] * c[1][k][l] + c[2][j][l] * c[2][k][l];
+        }
+    }
     let lam = lambda_max_sym_lanes::<L>(g);
-    std::array::from_fn(|l| {
+    let mut out = [0.0; N];
+    for l in 0..N {
         let k = det[l] / (lam[l] * lam[N + l]).sqrt();
-        if det[l] == 0.0 { 0.0 } else { k.min(1.0) }
-    })
+        out[l] = if det[l] == 0.0 { 0.0 } else { k.min(1.0) };
+    }
+    out
 }
 
 /// Below this value of `r` (the trigonometric formula's `cos 3phi`), the two

@@ -9,6 +9,7 @@
 
 use crate::kinematics::conditioning::{inverse_power_of_two, kappa_diag, kappa_rows, kappa_unit};
 
+use crate::cpu::{Isa, multiversion};
 use crate::kinematics::design::Design;
 use crate::kinematics::geometry::{Pose, cross, from_rows};
 use crate::kinematics::ik::Posture;
@@ -65,7 +66,7 @@ impl Jacobians {
     }
 
     /// Rows of Abar: A with the third column divided by L (all in m).
-    #[inline]
+    #[inline(always)]
     pub fn abar_rows(&self) -> [[f64; 3]; 3] {
         self.a_rows.map(|r| [r[0], r[1], r[2] / self.char_len])
     }
@@ -109,12 +110,13 @@ impl Jacobians {
     }
 
     /// kappa(Abar).
+    #[inline(always)]
     pub fn kappa_a(&self) -> f64 {
         kappa_rows(&self.abar_rows())
     }
 
     /// kappa(B) = min|m_i| / max|m_i|.
-    #[inline]
+    #[inline(always)]
     pub fn kappa_b(&self) -> f64 {
         kappa_diag(self.diag_b)
     }
@@ -123,16 +125,22 @@ impl Jacobians {
     ///
     /// Rows are scaled by `m_min/m_i` rather than `1/m_i`: the same matrix up
     /// to a factor, so the same kappa, with no overflow as `m_i -> 0`.
+    #[inline(always)]
     pub fn kappa_k(&self) -> f64 {
-        self.kbar_scaled_rows().map_or(0.0, |rows| kappa_rows(&rows))
+        // A match, not a closure: see `crate::cpu` on what closures lose.
+        match self.kbar_scaled_rows() {
+            Some(rows) => kappa_rows(&rows),
+            None => 0.0,
+        }
     }
 
     /// Rows of Kbar scaled by a power of two; None at a serial singularity.
+    #[inline(always)]
     fn kbar_scaled_rows(&self) -> Option<[[f64; 3]; 3]> {
         self.kbar_scaled_rows_of(&self.abar_rows())
     }
 
-    #[inline]
+    #[inline(always)]
     fn kbar_scaled_rows_of(&self, ab: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
         let a = self.diag_b.map(f64::abs);
         let m_min = a[0].min(a[1]).min(a[2]);
@@ -157,7 +165,7 @@ impl Jacobians {
     /// The three kappas `[kappa(Abar), kappa(B), kappa(Kbar)]`, with
     /// kappa(Abar) and kappa(Kbar) computed together (about twice as fast as
     /// separately; the same numbers).
-    #[inline]
+    #[inline(always)]
     pub fn kappas(&self) -> [f64; 3] {
         match self.unit_rows() {
             Some((ab, Some(kb))) => {
@@ -182,6 +190,48 @@ impl Jacobians {
         }
     }
 
+    /// The kappas flagged in `which` (`[Abar, B, Kbar]`) of P postures at
+    /// once; the others are NaN. `L` must be `2·P`. The postures' Abar (and
+    /// Kbar) run in lock-step lanes of one kernel call, each lane the same
+    /// operations as [`Jacobians::kappas`]: the same bits, whatever P, and
+    /// a matrix not asked for costs nothing. This is the map loops' kernel;
+    /// [`Jacobians::kappas_pair`] is the one it replaced, kept as the
+    /// benchmarks' reference.
+    #[inline(always)]
+    pub fn kappas_many<const P: usize, const L: usize>(js: &[Jacobians; P], which: [bool; 3]) -> [[f64; 3]; P] {
+        let mut out: [[f64; 3]; P] =
+            std::array::from_fn(|p| [f64::NAN, if which[1] { js[p].kappa_b() } else { f64::NAN }, f64::NAN]);
+        let (want_a, want_k) = (which[0], which[2]);
+        if !(want_a || want_k) {
+            return out;
+        }
+        let rows: [Option<Rows2>; P] = std::array::from_fn(|p| js[p].unit_rows());
+        let mut all = true;
+        for r in &rows {
+            all &= matches!(r, Some((_, Some(_))));
+        }
+        if all {
+            let ab: [&[[f64; 3]; 3]; P] = std::array::from_fn(|p| &rows[p].as_ref().expect("checked above").0);
+            let kb: [&[[f64; 3]; 3]; P] =
+                std::array::from_fn(|p| rows[p].as_ref().and_then(|r| r.1.as_ref()).expect("checked above"));
+            if want_a {
+                let k = kappa_unit::<P, L>(ab);
+                (0..P).for_each(|p| out[p][0] = k[p]);
+            }
+            if want_k {
+                let k = kappa_unit::<P, L>(kb);
+                (0..P).for_each(|p| out[p][2] = k[p]);
+            }
+        } else {
+            for p in 0..P {
+                let all = js[p].kappas();
+                out[p][0] = if want_a { all[0] } else { f64::NAN };
+                out[p][2] = if want_k { all[2] } else { f64::NAN };
+            }
+        }
+        out
+    }
+
     /// Abar and m_min·Kbar scaled exactly to order one; None if not finite.
     ///
     /// Every entry of Abar (and of m_min·Kbar) is at most l in size
@@ -200,7 +250,14 @@ impl Jacobians {
             [a[1][0] * s, a[1][1] * s, a[1][2] * s / cl],
             [a[2][0] * s, a[2][1] * s, a[2][2] * s / cl],
         ];
-        if l == 0.0 || !ab.iter().flatten().all(|v| v.is_finite()) {
+        // Loops, not iterator closures, on the hot path (`crate::cpu`).
+        let mut finite = l != 0.0;
+        for row in &ab {
+            for v in row {
+                finite &= v.is_finite();
+            }
+        }
+        if !finite {
             return None;
         }
         let kb = self.kbar_scaled_rows_of(&ab);
@@ -252,6 +309,27 @@ impl Design {
         }
     }
 
+    /// [`Design::kappas`] of many poses in one mode, restricted to the
+    /// matrices flagged in `which` (`[Abar, B, Kbar]`; the others NaN),
+    /// through the kernel of the widest instruction set this CPU runs
+    /// ([`crate::cpu`]; the same bits on every one).
+    pub fn kappas_batch(&self, poses: &[Pose], mode: WorkingMode, which: [bool; 3]) -> Vec<Option<[f64; 3]>> {
+        self.kappas_batch_on(Isa::best(), poses, mode, which)
+    }
+
+    /// [`Design::kappas_batch`] compiled for `isa`.
+    pub fn kappas_batch_on(
+        &self,
+        isa: Isa,
+        poses: &[Pose],
+        mode: WorkingMode,
+        which: [bool; 3],
+    ) -> Vec<Option<[f64; 3]>> {
+        let mut out = Vec::with_capacity(poses.len());
+        batch_on(isa, self, poses, mode, which, &mut out);
+        out
+    }
+
     /// A and B at `pose` in `mode`, None when unreachable.
     #[inline(always)]
     pub fn jacobians_at(&self, pose: Pose, mode: WorkingMode) -> Option<Jacobians> {
@@ -270,5 +348,64 @@ impl Design {
             diag_b: [g[0].b, g[1].b, g[2].b],
             char_len: self.char_len(),
         })
+    }
+}
+
+multiversion!(fn batch_on => batch(design: &Design, poses: &[Pose], mode: WorkingMode, which: [bool; 3], out: &mut Vec<Option<[f64; 3]>>) -> ());
+
+#[inline(always)]
+fn batch<const P: usize, const L: usize>(
+    design: &Design,
+    poses: &[Pose],
+    mode: WorkingMode,
+    which: [bool; 3],
+    out: &mut Vec<Option<[f64; 3]>>,
+) {
+    kappas_chunked::<P, L>(design, mode, 0.0, poses.len(), |k| poses[k], which, |v| out.push(v));
+}
+
+/// The kappas of `which` at the n poses `pose(0..n)` in `mode` (legs
+/// missing their reach by at most `pin` pinned, as in
+/// [`Design::jacobians_pinned`]), P per kernel call, handed to `sink` in
+/// order (None where unreachable). The chunk logic of the map scans and of
+/// [`Design::kappas_batch`]; `pose` and `sink` must be small (a closure's
+/// body is compiled for the baseline: `crate::cpu`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn kappas_chunked<const P: usize, const L: usize>(
+    design: &Design,
+    mode: WorkingMode,
+    pin: f64,
+    n: usize,
+    pose: impl Fn(usize) -> Pose,
+    which: [bool; 3],
+    mut sink: impl FnMut(Option<[f64; 3]>),
+) {
+    let only = |k: [f64; 3]| -> [f64; 3] { std::array::from_fn(|s| if which[s] { k[s] } else { f64::NAN }) };
+    let mut k0 = 0;
+    while k0 < n {
+        let len = P.min(n - k0);
+        // The last chunk is padded with its last pose (computed, not kept).
+        let mut js = [None; P];
+        let mut all = true;
+        for (p, j) in js.iter_mut().enumerate() {
+            *j = design.jacobians_pinned(pose(k0 + p.min(len - 1)), mode, pin);
+            all &= j.is_some();
+        }
+        if all {
+            let ok: [Jacobians; P] = std::array::from_fn(|p| js[p].expect("checked above"));
+            let k = Jacobians::kappas_many::<P, L>(&ok, which);
+            for v in &k[..len] {
+                sink(Some(*v));
+            }
+        } else {
+            for j in &js[..len] {
+                match j {
+                    Some(j) => sink(Some(only(j.kappas()))),
+                    None => sink(None),
+                }
+            }
+        }
+        k0 += len;
     }
 }

@@ -26,42 +26,41 @@ pub(super) const VIRIDIS: [(f64, [f64; 3]); 17] = [
 ];
 
 /// viridis at `t` in [0, 1] (clamped), linearly interpolated.
-/// Fills the cells of `g` with `colour(cell index)` (None: left as the
-/// background), one rectangle per run of equal colour along a row.
+/// Fills the cells of `g` with `colour(cell index)` (None: white, the
+/// background) as one raster image over the grid's pixel rectangle: a
+/// 201² map is one PNG inside the SVG (plotters' `bitmap_encoder`), not
+/// tens of thousands of rectangles. Each pixel takes the colour of the cell
+/// under its centre.
 pub(super) fn fill_cells<DB: DrawingBackend>(
     pen: &Pen<DB>,
     view: &View,
     g: &Grid,
     colour: impl Fn(usize) -> Option<RGBColor>,
 ) -> Result<(), PlotError> {
-    for j in 0..g.ny {
-        let mut i = 0;
-        while i < g.nx {
-            let Some(c) = colour(g.index(i, j)) else {
-                i += 1;
-                continue;
-            };
-            let mut e = i + 1;
-            while e < g.nx && colour(g.index(e, j)) == Some(c) {
-                e += 1;
+    let (px0, py0) = ipx(view.map((g.x0, g.y1)));
+    let (px1, py1) = ipx(view.map((g.x1, g.y0)));
+    if px1 <= px0 || py1 <= py0 || g.nx == 0 || g.ny == 0 {
+        return Ok(());
+    }
+    let (w, h) = ((px1 - px0) as usize, (py1 - py0) as usize);
+    // The cell column of each pixel column, the cell row of each pixel row
+    // (pixel centres mapped back to data, y down in pixels).
+    let cell = |px: f64, lo: f64, span: f64, n: usize| -> usize {
+        (((px - lo) / span * n as f64).floor().max(0.0) as usize).min(n - 1)
+    };
+    let cols: Vec<usize> = (0..w).map(|k| cell(k as f64 + 0.5, 0.0, w as f64, g.nx)).collect();
+    let mut buf = vec![255u8; w * h * 3];
+    for (r, line) in buf.chunks_exact_mut(w * 3).enumerate() {
+        let j = g.ny - 1 - cell(r as f64 + 0.5, 0.0, h as f64, g.ny);
+        for (px, &i) in line.chunks_exact_mut(3).zip(&cols) {
+            if let Some(c) = colour(g.index(i, j)) {
+                px.copy_from_slice(&[c.0, c.1, c.2]);
             }
-            let a = view.map((g.x0 + i as f64 * g.dx(), g.y0 + (j + 1) as f64 * g.dy()));
-            let b = view.map((g.x0 + e as f64 * g.dx(), g.y0 + j as f64 * g.dy()));
-            pen.rect(
-                &Bbox {
-                    x0: a.0,
-                    x1: b.0,
-                    y0: a.1,
-                    y1: b.1,
-                },
-                rgba(c, 1.0),
-                true,
-                0,
-            )?;
-            i = e;
         }
     }
-    Ok(())
+    let image = BitMapElement::with_owned_buffer((px0, py0), (w as u32, h as u32), buf)
+        .ok_or_else(|| PlotError(format!("a {w}x{h} px heat map does not fit its buffer")))?;
+    pen.root.draw(&image).map_err(de)
 }
 
 pub(super) fn viridis(t: f64) -> RGBColor {

@@ -272,7 +272,19 @@ fn de<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> PlotErr
     PlotError(format!("drawing failed: {e}"))
 }
 
-fn render(fig: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
+/// plotters 0.3.7 embeds images as `data:png;base64,…`; a data URL needs
+/// the media type `image/png`, without which browsers may refuse it.
+fn fix_image_type(svg: &Path) -> Result<(), PlotError> {
+    const WRONG: &str = "href=\"data:png;base64,";
+    let text = std::fs::read_to_string(svg).map_err(|e| PlotError(format!("cannot read {}: {e}", svg.display())))?;
+    if text.contains(WRONG) {
+        std::fs::write(svg, text.replace(WRONG, "href=\"data:image/png;base64,"))
+            .map_err(|e| PlotError(format!("cannot write {}: {e}", svg.display())))?;
+    }
+    Ok(())
+}
+
+fn render(fig: &(impl Figure + Sync), stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
     ensure_font()?;
     let (w, h) = fig.size();
     if w == 0 || h == 0 || w > 20_000 || h > 20_000 {
@@ -283,14 +295,15 @@ fn render(fig: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
     }
     let png = with_ext(stem, "png");
     let svg = with_ext(stem, "svg");
-    let drawn = (|| {
-        {
-            let root = BitMapBackend::new(&png, (w, h)).into_drawing_area();
-            root.fill(&WHITE).map_err(de)?;
-            fig.draw(&root)?;
-            root.present()
-                .map_err(|e| PlotError(format!("cannot write {}: {e}", png.display())))?;
-        }
+    // The PNG and the SVG are drawn at the same time, on two threads.
+    let draw_png = || -> Result<(), PlotError> {
+        let root = BitMapBackend::new(&png, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(de)?;
+        fig.draw(&root)?;
+        root.present()
+            .map_err(|e| PlotError(format!("cannot write {}: {e}", png.display())))
+    };
+    let draw_svg = || -> Result<(), PlotError> {
         {
             let root = SVGBackend::new(&svg, (w, h)).into_drawing_area();
             root.fill(&WHITE).map_err(de)?;
@@ -298,8 +311,16 @@ fn render(fig: &impl Figure, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
             root.present()
                 .map_err(|e| PlotError(format!("cannot write {}: {e}", svg.display())))?;
         }
-        Ok(())
-    })();
+        fix_image_type(&svg)
+    };
+    let drawn = std::thread::scope(|s| {
+        let svg_done = s.spawn(draw_svg);
+        let png_done = draw_png();
+        let svg_done = svg_done
+            .join()
+            .unwrap_or_else(|_| Err(PlotError("drawing the SVG panicked".into())));
+        png_done.and(svg_done)
+    });
     match drawn {
         Ok(()) => Ok(vec![png, svg]),
         Err(e) => {

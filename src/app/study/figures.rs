@@ -3,12 +3,12 @@
 //! and JSON forms of a map, and the files, summary and report section of a
 //! single-map study.
 
-use super::{Ctx, StudyError, StudyOutput, design_tag};
+use super::{Ctx, MapKey, MapNeed, StudyError, StudyOutput, design_tag};
 use crate::analysis::grid::{Grid, KappaMap, Matrix};
 use crate::analysis::maps::{MapSet, Search, kappa_star_maps_for};
 use crate::app::format::{GridDef, MatrixDef, ModeDef};
 use crate::app::keys::MapKeys;
-use crate::app::output::{Csv, IoError, num, write_json};
+use crate::app::output::{Csv, IoError, write_json};
 use crate::kinematics::design::Design;
 use crate::kinematics::mode::WorkingMode;
 use crate::kinematics::workspace::default_box;
@@ -56,7 +56,7 @@ pub(super) fn write_map_csv(map: &KappaMap, path: &Path) -> Result<(), IoError> 
         for i in 0..map.grid.nx {
             let (x, y) = map.grid.centre(i, j);
             let k = map.grid.index(i, j);
-            csv.row(&[num(x), num(y), num(map.kappa[k]), num(map.theta[k])]);
+            csv.nums(&[x, y, map.kappa[k], map.theta[k]]);
         }
     }
     csv.write(path)
@@ -79,7 +79,28 @@ pub(super) fn search(samples: Option<usize>) -> Search {
     }
 }
 
-/// kappa* maps of `matrices` (only) in `mode`, with progress.
+/// What [`star_map`] asks the run's cache for.
+pub(super) fn star_need(
+    design: &Design,
+    mode: WorkingMode,
+    grid: Grid,
+    matrices: &[Matrix],
+    samples: Option<usize>,
+) -> MapNeed {
+    MapNeed {
+        key: MapKey {
+            design: design.clone(),
+            mode,
+            grid,
+            search: search(samples),
+        },
+        which: Matrix::ALL.map(|m| matrices.contains(&m)),
+    }
+}
+
+/// kappa* maps of `matrices` (only) in `mode`, with progress: from the
+/// run's cache when an earlier study computed them, else computed (with
+/// what later studies will ask for at the same key, kept for them).
 pub(super) fn star_map(
     ctx: &Ctx,
     label: &str,
@@ -88,20 +109,27 @@ pub(super) fn star_map(
     matrices: &[Matrix],
     samples: Option<usize>,
 ) -> Result<MapSet, StudyError> {
-    let which = Matrix::ALL.map(|m| matrices.contains(&m));
+    let MapNeed { key, which } = star_need(ctx.design, mode, grid, matrices, samples);
     ctx.progress.start(label, grid.len() as u64);
+    if let Some(set) = ctx.maps.get(&key, which) {
+        ctx.progress.advance(grid.len() as u64);
+        ctx.progress.finish();
+        return Ok(set);
+    }
     let set = kappa_star_maps_for(
         ctx.design,
         mode,
         grid,
-        &search(samples),
+        &key.search,
         ctx.par,
         &|n| ctx.progress.advance(n as u64),
-        which,
+        ctx.maps.to_compute(&key, which),
     )
     .map_err(|e| StudyError::Invalid(e.to_string()))?;
     ctx.progress.finish();
-    Ok(set)
+    let asked = set.only(which);
+    ctx.maps.keep(key, &set);
+    Ok(asked)
 }
 
 #[derive(Serialize)]

@@ -1,11 +1,11 @@
 //! `global_indices`: workspace area S and the mean conditioning, with the
 //! resolution used and, on request, the same at twice the resolution.
 
-use super::figures::search;
+use super::figures::{grid_for, star_map, star_need};
 use super::kappa_map::STAR_MAP;
-use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, check_family_modes, files};
+use super::{Common, Ctx, MapNeed, Shared, Spec, StudyError, StudyOutput, check_family_modes, files};
 use crate::analysis::grid::Matrix;
-use crate::analysis::maps::{Indices, global_indices};
+use crate::analysis::maps::Indices;
 use crate::app::format::{IndicesDef, MatrixDef, MatrixKey, Mode, ModeDef};
 use crate::app::keys::{KeyError, MapRule, OrientationRule, check_grid_cells, check_map_cost_of};
 use crate::app::output::{Csv, num, write_json};
@@ -52,6 +52,24 @@ impl Spec for GlobalIndices {
         files(&common.name, &["json", "csv"])
     }
 
+    fn map_needs(&self, common: &Common) -> Vec<MapNeed> {
+        let n = common.map().resolution;
+        let sizes = if self.convergence { vec![n, 2 * n] } else { vec![n] };
+        sizes
+            .into_iter()
+            .map(|n| {
+                let grid = grid_for(&common.design, None, n);
+                star_need(
+                    &common.design,
+                    self.mode.0,
+                    grid,
+                    &[self.matrix.0],
+                    common.map().samples,
+                )
+            })
+            .collect()
+    }
+
     fn run(&self, ctx: &Ctx, common: &Common) -> Result<StudyOutput, StudyError> {
         run(ctx, common, self)
     }
@@ -66,13 +84,9 @@ pub(super) fn indices(
     n: usize,
     samples: Option<usize>,
 ) -> Result<Indices, StudyError> {
-    ctx.progress.start(label, (n * n) as u64);
-    let r = global_indices(ctx.design, matrix, mode, n, &search(samples), ctx.par, &|k| {
-        ctx.progress.advance(k as u64)
-    })
-    .map_err(|e| StudyError::Invalid(e.to_string()));
-    ctx.progress.finish();
-    r
+    let grid = grid_for(ctx.design, None, n);
+    let set = star_map(ctx, label, mode, grid, &[matrix], samples)?;
+    Ok(Indices::of(&set, matrix))
 }
 
 #[derive(Serialize)]

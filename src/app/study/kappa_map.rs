@@ -1,8 +1,8 @@
 //! `kind = "kappa_map"`: the isoconditioning loci of one matrix in one
 //! working mode (kappa* over the plane, with its maximising theta).
 
-use super::figures::{grid_of, map_files, single_map_output, star_map};
-use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, check_family_modes};
+use super::figures::{grid_of, map_files, single_map_output, star_map, star_need};
+use super::{Common, Ctx, MapNeed, Shared, Spec, StudyError, StudyOutput, check_family_modes};
 use crate::app::format::{MatrixKey, Mode};
 use crate::app::keys::{KeyError, MAX_RESOLUTION, MapRule, OrientationRule, check_map_cost_of};
 use crate::kinematics::design::Design;
@@ -44,6 +44,18 @@ impl Spec for KappaMap {
 
     fn outputs(&self, common: &Common) -> Vec<String> {
         map_files(&common.name)
+    }
+
+    fn map_needs(&self, common: &Common) -> Vec<MapNeed> {
+        let keys = common.map();
+        let grid = grid_of(&common.design, &keys);
+        vec![star_need(
+            &common.design,
+            self.mode.0,
+            grid,
+            &[self.matrix.0],
+            keys.samples,
+        )]
     }
 
     fn run(&self, ctx: &Ctx, common: &Common) -> Result<StudyOutput, StudyError> {

@@ -1,10 +1,10 @@
 //! `kind = "kappa_map_panels"`: the kappa* maps of one matrix in several
 //! working modes side by side (the paper's Figs 6-8).
 
-use super::figures::{describe, empty_map, grid_of, md_images, star_map, write_map_csv, written};
+use super::figures::{describe, empty_map, grid_of, md_images, star_map, star_need, write_map_csv, written};
 use super::kappa_map::STAR_MAP;
 use super::poses::check_modes;
-use super::{Common, Ctx, Shared, Spec, StudyError, StudyOutput, check_family_modes, design_tag, files};
+use super::{Common, Ctx, MapNeed, Shared, Spec, StudyError, StudyOutput, check_family_modes, design_tag, files};
 use crate::analysis::grid::KappaMap;
 use crate::app::format::{MatrixKey, Mode};
 use crate::app::keys::{KeyError, OrientationRule, check_map_cost};
@@ -65,6 +65,15 @@ impl Spec for KappaMapPanels {
             .collect();
         out.extend(files(name, &["png", "svg"]));
         out
+    }
+
+    fn map_needs(&self, common: &Common) -> Vec<MapNeed> {
+        let keys = common.map();
+        let grid = grid_of(&common.design, &keys);
+        self.modes(&common.design)
+            .into_iter()
+            .map(|mode| star_need(&common.design, mode, grid, &[self.matrix.0], keys.samples))
+            .collect()
     }
 
     fn run(&self, ctx: &Ctx, common: &Common) -> Result<StudyOutput, StudyError> {

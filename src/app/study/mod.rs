@@ -10,6 +10,7 @@
 //! of the table before the kind's own keys are read. Each kind says which
 //! designs it runs on ([`Spec::RUNS_ON`]).
 
+mod cache;
 mod direct_kinematics;
 mod figures;
 mod fixed_orientation_map;
@@ -28,6 +29,8 @@ mod singularity_approach;
 mod singularity_loci;
 mod sweep;
 mod workspace;
+
+pub use cache::{MapCache, MapKey, MapNeed};
 
 use crate::app::format::Reading;
 use crate::app::keys::{Fixed, KeyError, MapKeys, MapRule, OrientationRule, orientation};
@@ -182,6 +185,11 @@ pub trait Spec: DeserializeOwned + std::fmt::Debug + Send + Sync + 'static {
     fn outputs(&self, common: &Common) -> Vec<String>;
     /// Computes the study and writes its files into `ctx.dir`.
     fn run(&self, ctx: &Ctx, common: &Common) -> Result<StudyOutput, StudyError>;
+    /// The kappa* maps it will ask the run's cache for ([`cache`]): a
+    /// plan, so that studies sharing a map share one computation.
+    fn map_needs(&self, _common: &Common) -> Vec<MapNeed> {
+        Vec::new()
+    }
 }
 
 /// `name.ext` for each extension.
@@ -197,6 +205,8 @@ pub trait Study: std::fmt::Debug + Send + Sync {
     fn outputs(&self) -> Vec<String>;
     /// Computes it and writes its files into `ctx.dir`.
     fn run(&self, ctx: &Ctx) -> Result<StudyOutput, StudyError>;
+    /// The kappa* maps it will ask for (see [`Spec::map_needs`]).
+    fn map_needs(&self) -> Vec<MapNeed>;
     /// The study's name.
     fn name(&self) -> &str {
         &self.common().name
@@ -222,6 +232,9 @@ impl<S: Spec> Study for Typed<S> {
     }
     fn run(&self, ctx: &Ctx) -> Result<StudyOutput, StudyError> {
         self.spec.run(ctx, &self.common)
+    }
+    fn map_needs(&self) -> Vec<MapNeed> {
+        self.spec.map_needs(&self.common)
     }
 }
 
@@ -508,6 +521,8 @@ pub struct Ctx<'a> {
     pub par: &'a Parallelism,
     /// Progress sink.
     pub progress: &'a dyn Progress,
+    /// The run's kappa* maps, shared between studies.
+    pub maps: &'a MapCache,
 }
 
 impl Ctx<'_> {
@@ -518,6 +533,7 @@ impl Ctx<'_> {
             dir: self.dir,
             par: self.par,
             progress: self.progress,
+            maps: self.maps,
         }
     }
 }

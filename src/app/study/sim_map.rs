@@ -3,9 +3,9 @@
 //! the kinematic Jacobian, see [`super::probing`]) beside the analytic map,
 //! error maps and statistics by band of analytic kappa.
 
-use super::figures::{grid_of, md_images, star_map, written};
+use super::figures::{grid_of, md_images, star_map, star_need, written};
 use super::probing::{opt, probes, sim_kappas, status_cell};
-use super::{Agreement, Common, Ctx, RunsOn, Shared, Spec, StudyError, StudyOutput, design_tag, files};
+use super::{Agreement, Common, Ctx, MapNeed, RunsOn, Shared, Spec, StudyError, StudyOutput, design_tag, files};
 use crate::analysis::grid::{Grid, KappaMap, Matrix};
 use crate::analysis::maps::fixed_orientation_maps;
 use crate::app::format::{Mode, ProbeSettingsDef};
@@ -61,6 +61,14 @@ impl Spec for SimMap {
 
     fn run(&self, ctx: &Ctx, common: &Common) -> Result<StudyOutput, StudyError> {
         run(ctx, common, self)
+    }
+
+    fn map_needs(&self, common: &Common) -> Vec<MapNeed> {
+        if common.theta.is_some() {
+            return Vec::new();
+        }
+        let grid = grid_of(&common.design, &common.map());
+        vec![star_need(&common.design, self.mode.0, grid, &[Matrix::K], None)]
     }
 }
 
