@@ -7,7 +7,7 @@
 //! FMA (4 poses) and for the baseline (2 poses), and [`Isa::best`] picks one
 //! at run time.
 //!
-//! **The three give the same bits.** The kernels use only IEEE-754 basic
+//! **The three give the same bits** (on one machine: see below). The kernels use only IEEE-754 basic
 //! operations, square roots and `f64::mul_add`, each correctly rounded on
 //! every path: `mul_add` is the FMA instruction where the CPU has one and
 //! the C library's `fma` (also exactly rounded, slow) where it does not.
@@ -17,14 +17,23 @@
 //! changes speed, not results. `tests/maps.rs` checks every path available
 //! on the machine against the baseline, bit for bit.
 //!
+//! **Across machines** the bits are the same where the C library is: the
+//! inverse kinematics and the workspace call libm's `sin_cos`, `acos`,
+//! `atan2` and `hypot`, and glibc picks among builds of some of these by
+//! CPU, so two CPUs (or two glibc versions) may differ in a last bit. The
+//! baseline's `mul_add` is libm's `fma`, exactly rounded in glibc; some
+//! other C libraries' software `fma` is not (mingw-w64, Microsoft's), so on
+//! those the baseline path may differ from the FMA paths.
+//!
 //! A function compiled for a target feature applies it to what is inlined
 //! into it, not to what it calls: the whole chain under a map row (inverse
 //! kinematics, Jacobians, the kappa kernel, Brent's refinement) is
 //! `#[inline(always)]` for that reason, and free of closures that hold
-//! heavy work: a closure's body is a function of its own, compiled for the
-//! baseline, where `mul_add` is a call (so the refinement's objective is a
-//! type implementing `analysis::optimize::Objective`, and the scans are
-//! plain loops). To check a change, `perf record` a map run and look in
+//! heavy work: a closure that LLVM does not inline is a function of its
+//! own, compiled for the baseline, where `mul_add` is a call (measured: the
+//! refinement's objective and the row loop as closures put `fma` calls at
+//! 20 % of a map's time; so the objective is a type implementing
+//! `analysis::optimize::Objective`, and the scans are plain loops). To check a change, `perf record` a map run and look in
 //! `perf report` for `fma` (the software fallback): it must not show.
 //! Rarely taken paths (the double-double determinant, Jacobi's eigenvalue
 //! iteration) stay out of line and run on the baseline, with the same
@@ -34,12 +43,13 @@ use std::sync::OnceLock;
 
 /// An instruction set the hot loops are compiled for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Isa(pub(crate) Level);
+pub struct Isa(Level);
 
 /// The levels, widest last. Only [`Isa::best`] and [`Isa::available`]
 /// make an [`Isa`], after detecting the features its level needs: the
 /// dispatch relies on that.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 pub(crate) enum Level {
     /// The target's baseline (SSE2 on x86-64); `mul_add` calls libm.
     Baseline,
@@ -54,6 +64,7 @@ impl Isa {
     pub const BASELINE: Isa = Isa(Level::Baseline);
 
     /// Every level this CPU runs, baseline first.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
     pub fn available() -> Vec<Isa> {
         let mut v = vec![Isa::BASELINE];
         #[cfg(target_arch = "x86_64")]
@@ -75,6 +86,12 @@ impl Isa {
     pub fn best() -> Isa {
         static BEST: OnceLock<Isa> = OnceLock::new();
         *BEST.get_or_init(|| *Isa::available().last().expect("the baseline is always available"))
+    }
+
+    /// Its level, for [`multiversion!`] (an `Isa` is made only here, after
+    /// detection: the dispatch's safety rests on that).
+    pub(crate) fn level(self) -> Level {
+        self.0
     }
 
     /// Its name: `baseline`, `avx2+fma`, `avx512`.
@@ -105,7 +122,7 @@ macro_rules! multiversion {
             fn avx2($($arg: $ty),*) -> $ret {
                 $generic::<4, 8>($($arg),*)
             }
-            match isa.0 {
+            match isa.level() {
                 // SAFETY: an `Isa` of these levels is made only once its
                 // features have been detected (`Isa::available`).
                 #[cfg(target_arch = "x86_64")]

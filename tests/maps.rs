@@ -297,3 +297,49 @@ fn grid_area_converges_to_the_exact_workspace_area() {
     // roughly halves the error.
     assert!(errs[1] < 0.7 * errs[0] + 1e-3 && errs[1] < 0.02, "{errs:?}");
 }
+
+#[test]
+fn the_batch_kernel_gives_each_pose_what_one_pose_alone_gives() {
+    // Runs of poses mixing reachable, unreachable and serially singular
+    // ones (a leg at |h_i| = l: Kbar undefined), at every offset within a
+    // chunk, on every instruction set, for every subset of the matrices:
+    // each pose's kappas are Design::kappas's, bit for bit (NaN for what
+    // was not asked).
+    let d = Design::new(1.0, 2.0, 1.0).unwrap();
+    let mut rng = Rng(5);
+    let mode = WorkingMode::ALL[0];
+    let mut poses = Vec::new();
+    for k in 0..200 {
+        let pose = match k % 5 {
+            // Far out of reach.
+            0 => Pose::new(9.0, -9.0, 0.3),
+            // Leg 1 exactly at its reach: theta = 0, n_1·p - d + r = l.
+            1 => Pose::new(0.0, 2.0, 0.0),
+            _ => Pose::new(2.0 * rng.next() - 1.0, 2.0 * rng.next() - 1.0, 3.0 * rng.next() - 1.5),
+        };
+        poses.push(pose);
+    }
+    let singular = d
+        .jacobians_at(Pose::new(0.0, 2.0, 0.0), mode)
+        .expect("at the reach limit");
+    assert_eq!(singular.kappa_b(), 0.0, "the test pose must be serially singular");
+    for isa in Isa::available() {
+        for mask in 0..8u8 {
+            let which = [mask & 1 != 0, mask & 2 != 0, mask & 4 != 0];
+            for start in 0..9 {
+                let got = d.kappas_batch_on(isa, &poses[start..], mode, which);
+                for (p, g) in poses[start..].iter().zip(&got) {
+                    let want = d
+                        .kappas(*p, mode)
+                        .map(|k| std::array::from_fn::<f64, 3, _>(|s| if which[s] { k[s] } else { f64::NAN }));
+                    assert_eq!(
+                        g.map(|k| k.map(f64::to_bits)),
+                        want.map(|k| k.map(f64::to_bits)),
+                        "{} which {which:?} at {p:?}",
+                        isa.name()
+                    );
+                }
+            }
+        }
+    }
+}

@@ -9,8 +9,9 @@
 //! ~sqrt(spacing)). So, per point:
 //! 1. the intervals come in closed form ([`crate::kinematics::workspace`]) and their
 //!    ends are evaluated exactly, with the limiting leg pinned (m_i = 0);
-//! 2. each interval is scanned at [`Search::samples`] orientations (all
-//!    three kappas from one inverse kinematics);
+//! 2. each interval is scanned at [`Search::samples`] orientations (the
+//!    kappas asked for from one inverse kinematics, several orientations
+//!    per kernel call on the CPU's widest instruction set: `crate::cpu`);
 //! 3. every sampled local maximum that could beat the best sample (it is
 //!    within twice the largest sample-to-sample change of it) is refined by
 //!    Brent's method inside its bracketing cells, which also handles kinked
@@ -423,15 +424,19 @@ impl MapSet {
     /// The set as computing only `which` would give it: the other maps and
     /// integrals NaN (those of `which` must have been computed).
     pub fn only(&self, which: [bool; 3]) -> MapSet {
+        self.clone().into_only(which)
+    }
+
+    /// [`MapSet::only`], in place.
+    pub fn into_only(mut self, which: [bool; 3]) -> MapSet {
         debug_assert!((0..3).all(|m| !which[m] || self.which[m]));
-        let mut set = self.clone();
         for m in (0..3).filter(|&m| !which[m]) {
-            set.maps[m].kappa.fill(f64::NAN);
-            set.maps[m].theta.fill(f64::NAN);
-            set.theta_integral[m] = f64::NAN;
+            self.maps[m].kappa.fill(f64::NAN);
+            self.maps[m].theta.fill(f64::NAN);
+            self.theta_integral[m] = f64::NAN;
         }
-        set.which = which;
-        set
+        self.which = which;
+        self
     }
 
     /// Mean of kappa* over the reachable cells (the paper's kappa-bar), per
@@ -520,10 +525,17 @@ pub fn fixed_orientation_maps(
     theta: f64,
     par: &Parallelism,
 ) -> [KappaMap; 3] {
-    let cells: Vec<Option<[f64; 3]>> = par.map(grid.len(), |c| {
-        let (x, y) = grid.centre(c % grid.nx, c / grid.nx);
-        design.kappas(Pose::new(x, y, theta), mode)
+    // A grid row per work item, through the dispatched batch kernel.
+    let rows: Vec<Vec<Option<[f64; 3]>>> = par.map(grid.ny, |j| {
+        let poses: Vec<Pose> = (0..grid.nx)
+            .map(|i| {
+                let (x, y) = grid.centre(i, j);
+                Pose::new(x, y, theta)
+            })
+            .collect();
+        design.kappas_batch(&poses, mode, [true; 3])
     });
+    let cells: Vec<Option<[f64; 3]>> = rows.into_iter().flatten().collect();
     Matrix::ALL.map(|m| KappaMap {
         design: design.clone(),
         matrix: m,

@@ -178,7 +178,8 @@ impl Jacobians {
     }
 
     /// [`Jacobians::kappas`] of two postures at once: twice the work in
-    /// lock-step, for the map loops (same numbers as two calls).
+    /// lock-step (same numbers as two calls). The map loops' kernel before
+    /// [`Jacobians::kappas_many`]; kept as the benchmarks' reference.
     #[inline]
     pub fn kappas_pair(j1: &Jacobians, j2: &Jacobians) -> [[f64; 3]; 2] {
         match (j1.unit_rows(), j2.unit_rows()) {
@@ -199,34 +200,50 @@ impl Jacobians {
     /// benchmarks' reference.
     #[inline(always)]
     pub fn kappas_many<const P: usize, const L: usize>(js: &[Jacobians; P], which: [bool; 3]) -> [[f64; 3]; P] {
-        let mut out: [[f64; 3]; P] =
-            std::array::from_fn(|p| [f64::NAN, if which[1] { js[p].kappa_b() } else { f64::NAN }, f64::NAN]);
+        let mut out = [[f64::NAN; 3]; P];
+        if which[1] {
+            for p in 0..P {
+                out[p][1] = js[p].kappa_b();
+            }
+        }
         let (want_a, want_k) = (which[0], which[2]);
         if !(want_a || want_k) {
             return out;
         }
-        let rows: [Option<Rows2>; P] = std::array::from_fn(|p| js[p].unit_rows());
-        let mut all = true;
-        for r in &rows {
-            all &= matches!(r, Some((_, Some(_))));
+        // A lane whose matrix is missing (non-finite entries; Kbar at a
+        // serial singularity) runs the identity in its place and takes its
+        // known answer afterwards: what `kappas` gives it, without taking
+        // the other lanes out of the wide kernel.
+        const STAND_IN: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mut ab = [STAND_IN; P];
+        let mut kb = [STAND_IN; P];
+        let mut has = [(false, false); P];
+        for p in 0..P {
+            if let Some((a, k)) = js[p].unit_rows() {
+                ab[p] = a;
+                has[p].0 = true;
+                if let Some(k) = k {
+                    kb[p] = k;
+                    has[p].1 = true;
+                }
+            }
         }
-        if all {
-            let ab: [&[[f64; 3]; 3]; P] = std::array::from_fn(|p| &rows[p].as_ref().expect("checked above").0);
-            let kb: [&[[f64; 3]; 3]; P] =
-                std::array::from_fn(|p| rows[p].as_ref().and_then(|r| r.1.as_ref()).expect("checked above"));
-            if want_a {
-                let k = kappa_unit::<P, L>(ab);
-                (0..P).for_each(|p| out[p][0] = k[p]);
-            }
-            if want_k {
-                let k = kappa_unit::<P, L>(kb);
-                (0..P).for_each(|p| out[p][2] = k[p]);
-            }
-        } else {
+        if want_a {
+            let refs: [&[[f64; 3]; 3]; P] = std::array::from_fn(|p| &ab[p]);
+            let k = kappa_unit::<P, L>(refs);
             for p in 0..P {
-                let all = js[p].kappas();
-                out[p][0] = if want_a { all[0] } else { f64::NAN };
-                out[p][2] = if want_k { all[2] } else { f64::NAN };
+                out[p][0] = if has[p].0 { k[p] } else { f64::NAN };
+            }
+        }
+        if want_k {
+            let refs: [&[[f64; 3]; 3]; P] = std::array::from_fn(|p| &kb[p]);
+            let k = kappa_unit::<P, L>(refs);
+            for p in 0..P {
+                out[p][2] = match has[p] {
+                    (true, true) => k[p],
+                    (true, false) => 0.0,
+                    (false, _) => f64::NAN,
+                };
             }
         }
         out
@@ -381,30 +398,32 @@ pub(crate) fn kappas_chunked<const P: usize, const L: usize>(
     which: [bool; 3],
     mut sink: impl FnMut(Option<[f64; 3]>),
 ) {
-    let only = |k: [f64; 3]| -> [f64; 3] { std::array::from_fn(|s| if which[s] { k[s] } else { f64::NAN }) };
     let mut k0 = 0;
     while k0 < n {
         let len = P.min(n - k0);
-        // The last chunk is padded with its last pose (computed, not kept).
+        // The last chunk is padded with its last pose, and an unreachable
+        // pose is stood in for by a reachable one of its chunk: computed,
+        // not kept (lanes never mix, so the others' bits do not change).
         let mut js = [None; P];
-        let mut all = true;
+        let mut stand_in = None;
         for (p, j) in js.iter_mut().enumerate() {
             *j = design.jacobians_pinned(pose(k0 + p.min(len - 1)), mode, pin);
-            all &= j.is_some();
+            stand_in = stand_in.or(*j);
         }
-        if all {
-            let ok: [Jacobians; P] = std::array::from_fn(|p| js[p].expect("checked above"));
-            let k = Jacobians::kappas_many::<P, L>(&ok, which);
-            for v in &k[..len] {
-                sink(Some(*v));
-            }
-        } else {
-            for j in &js[..len] {
-                match j {
-                    Some(j) => sink(Some(only(j.kappas()))),
-                    None => sink(None),
+        match stand_in {
+            Some(s) => {
+                let mut ok = [s; P];
+                for p in 0..P {
+                    if let Some(j) = js[p] {
+                        ok[p] = j;
+                    }
+                }
+                let k = Jacobians::kappas_many::<P, L>(&ok, which);
+                for p in 0..len {
+                    sink(js[p].map(|_| k[p]));
                 }
             }
+            None => (0..len).for_each(|_| sink(None)),
         }
         k0 += len;
     }

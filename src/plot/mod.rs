@@ -272,14 +272,24 @@ fn de<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> PlotErr
     PlotError(format!("drawing failed: {e}"))
 }
 
-/// plotters 0.3.7 embeds images as `data:png;base64,…`; a data URL needs
-/// the media type `image/png`, without which browsers may refuse it.
+/// plotters 0.3.7 embeds images as `href="data:png;base64,…"`. A data URL
+/// needs the media type `image/png`, and SVG 1.1 readers (Inkscape before
+/// 1.3, QtSvg, older librsvg) know only `xlink:href`, which browsers read
+/// too; the heat map's cells stay sharp when zoomed (`pixelated`).
 fn fix_image_type(svg: &Path) -> Result<(), PlotError> {
     const WRONG: &str = "href=\"data:png;base64,";
+    const RIGHT: &str =
+        "image-rendering=\"optimizeSpeed\" style=\"image-rendering:pixelated\" xlink:href=\"data:image/png;base64,";
+    const XLINK: &str = " xmlns:xlink=\"http://www.w3.org/1999/xlink\"";
     let text = std::fs::read_to_string(svg).map_err(|e| PlotError(format!("cannot read {}: {e}", svg.display())))?;
     if text.contains(WRONG) {
-        std::fs::write(svg, text.replace(WRONG, "href=\"data:image/png;base64,"))
-            .map_err(|e| PlotError(format!("cannot write {}: {e}", svg.display())))?;
+        let mut text = text.replace(WRONG, RIGHT);
+        if !text.contains(XLINK)
+            && let Some(at) = text.find("<svg ")
+        {
+            text.insert_str(at + "<svg".len(), XLINK);
+        }
+        std::fs::write(svg, text).map_err(|e| PlotError(format!("cannot write {}: {e}", svg.display())))?;
     }
     Ok(())
 }

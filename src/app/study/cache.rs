@@ -19,8 +19,11 @@ use crate::kinematics::mode::WorkingMode;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// What a kappa* computation depends on: the cache's key.
-#[derive(Debug, Clone, PartialEq)]
+/// What a kappa* computation depends on: the cache's key. Two keys are
+/// equal when every number in them has the same bits (their `Debug` forms
+/// are equal: shortest round-trip digits and the sign, so 0.0 and -0.0
+/// differ, where `==` on f64 would let them share).
+#[derive(Debug, Clone)]
 pub struct MapKey {
     /// The design (as the study reads it).
     pub design: Design,
@@ -30,6 +33,12 @@ pub struct MapKey {
     pub grid: Grid,
     /// The orientation search.
     pub search: Search,
+}
+
+impl PartialEq for MapKey {
+    fn eq(&self, o: &MapKey) -> bool {
+        self.mode == o.mode && format!("{self:?}") == format!("{o:?}")
+    }
 }
 
 /// A study's request: the maps of `which` (`[Abar, B, Kbar]`) at `key`.
@@ -96,14 +105,19 @@ impl MapCache {
         all
     }
 
-    /// Keeps `set` if a later study will ask for `key`.
-    pub fn keep(&self, key: MapKey, set: &MapSet) {
+    /// Keeps `set`, computed for `key`, if a later study will ask for it,
+    /// and returns the current study's part of it (`which`): one copy of
+    /// the maps while it is kept, none otherwise.
+    pub fn keep(&self, key: MapKey, set: MapSet, which: [bool; 3]) -> MapSet {
         let now = self.current.load(Ordering::SeqCst);
-        if self.needed_from(now + 1, &key) {
-            let mut kept = self.kept.lock().unwrap_or_else(|e| e.into_inner());
-            kept.retain(|(k, _)| *k != key);
-            kept.push((key, set.clone()));
+        if !self.needed_from(now + 1, &key) {
+            return set.into_only(which);
         }
+        let asked = set.only(which);
+        let mut kept = self.kept.lock().unwrap_or_else(|e| e.into_inner());
+        kept.retain(|(k, _)| *k != key);
+        kept.push((key, set));
+        asked
     }
 }
 
@@ -112,6 +126,17 @@ mod tests {
     use super::*;
     use crate::analysis::maps::kappa_star_maps_for;
     use crate::parallel::Parallelism;
+
+    fn bits(set: &MapSet) -> Vec<u64> {
+        let mut v: Vec<u64> = set
+            .maps
+            .iter()
+            .flat_map(|m| m.kappa.iter().chain(&m.theta).map(|x| x.to_bits()))
+            .collect();
+        v.extend(set.theta_integral.map(f64::to_bits));
+        v.push(set.theta_measure.to_bits());
+        v
+    }
 
     #[test]
     fn a_map_is_computed_once_for_every_later_request_and_dropped_after_the_last() {
@@ -132,17 +157,21 @@ mod tests {
         let both = cache.to_compute(&key(3), a);
         assert_eq!(both, [true, false, true]);
         let par = Parallelism::threads(1).unwrap();
-        let set = kappa_star_maps_for(
-            &design,
-            key(3).mode,
-            key(3).grid,
-            &Search::default(),
-            &par,
-            &|_| {},
-            both,
-        )
-        .unwrap();
-        cache.keep(key(3), &set);
+        let alone = |which| {
+            kappa_star_maps_for(
+                &design,
+                key(3).mode,
+                key(3).grid,
+                &Search::default(),
+                &par,
+                &|_| {},
+                which,
+            )
+            .unwrap()
+        };
+        let set = alone(both);
+        let mine = cache.keep(key(3), set, a);
+        assert_eq!(bits(&mine), bits(&alone(a)));
         cache.enter(1);
         // Study 1's key was never computed; its own request is all it gets.
         assert!(cache.get(&key(4), a).is_none());
@@ -150,11 +179,14 @@ mod tests {
         cache.enter(2);
         let got = cache.get(&key(3), k).expect("kept for study 2");
         assert_eq!(got.which, k);
-        assert!(got.maps[0].kappa.iter().all(|v| v.is_nan()));
-        assert_eq!(
-            got.maps[2].kappa.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-            set.maps[2].kappa.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
-        );
+        // What study 2 receives is, bit for bit, what computing it alone gives.
+        assert_eq!(bits(&got), bits(&alone(k)));
+        // A key differing only in the sign of a zero is another key.
+        let mut minus = key(3);
+        minus.grid.x0 = -0.0;
+        let mut plus = key(3);
+        plus.grid.x0 = 0.0;
+        assert!(minus != plus && key(3) == key(3));
         // Nothing later needs it: gone.
         cache.enter(3);
         assert!(cache.get(&key(3), k).is_none());

@@ -127,9 +127,7 @@ pub(super) fn star_map(
     )
     .map_err(|e| StudyError::Invalid(e.to_string()))?;
     ctx.progress.finish();
-    let asked = set.only(which);
-    ctx.maps.keep(key, &set);
-    Ok(asked)
+    Ok(ctx.maps.keep(key, set, which))
 }
 
 #[derive(Serialize)]

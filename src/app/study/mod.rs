@@ -206,7 +206,9 @@ pub trait Study: std::fmt::Debug + Send + Sync {
     /// Computes it and writes its files into `ctx.dir`.
     fn run(&self, ctx: &Ctx) -> Result<StudyOutput, StudyError>;
     /// The kappa* maps it will ask for (see [`Spec::map_needs`]).
-    fn map_needs(&self) -> Vec<MapNeed>;
+    fn map_needs(&self) -> Vec<MapNeed> {
+        Vec::new()
+    }
     /// The study's name.
     fn name(&self) -> &str {
         &self.common().name
