@@ -49,11 +49,13 @@ pub(super) fn fill_cells<DB: DrawingBackend>(
         (((px - lo) / span * n as f64).floor().max(0.0) as usize).min(n - 1)
     };
     let cols: Vec<usize> = (0..w).map(|k| cell(k as f64 + 0.5, 0.0, w as f64, g.nx)).collect();
+    // One colour per cell (tens of thousands), not per pixel (a million).
+    let colours: Vec<Option<RGBColor>> = (0..g.len()).map(&colour).collect();
     let mut buf = vec![255u8; w * h * 3];
     for (r, line) in buf.chunks_exact_mut(w * 3).enumerate() {
         let j = g.ny - 1 - cell(r as f64 + 0.5, 0.0, h as f64, g.ny);
         for (px, &i) in line.chunks_exact_mut(3).zip(&cols) {
-            if let Some(c) = colour(g.index(i, j)) {
+            if let Some(c) = colours[g.index(i, j)] {
                 px.copy_from_slice(&[c.0, c.1, c.2]);
             }
         }
