@@ -8,8 +8,14 @@
 //!
 //! Both use one pool of all cores, as `isoloci run` does.
 //!
+//! - `figure_set_end_to_end`: the figure set as a user runs it, six
+//!   `kappa_map` studies (`benches/figure_set.toml`) with every file written.
+//!
 //! History (Intel Xeon, Sapphire Rapids, 2 cores, KVM; `cargo bench --bench maps`):
 //! - 2026-12-15: figure set 641 ms (target < 1 s); sweep 11.4 s (target < 20 s).
+//! - 2026-12-20, a busier machine, old and new builds alternating: figure set
+//!   1.58–1.98 s (a443d81, target-cpu=native) and 1.33–1.46 s (run-time
+//!   dispatch, AVX-512 here); end to end 1.96 s.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use isoloci::analysis::grid::Grid;

@@ -4,6 +4,9 @@
 //!
 //! History (Intel Xeon, Sapphire Rapids, 2 cores, KVM; `cargo bench --bench pose_eval`):
 //! - 2026-12-13: single 5.5 M poses/s (181 ns); paired 10.6 M poses/s (94 ns).
+//! - 2026-12-20, a busier machine, alternating with the old build: old paired
+//!   (target-cpu=native) 3.8–4.7 M/s; batch 4.9–5.1 M/s on AVX-512,
+//!   3.8–4.0 on AVX2+FMA, 1.5–1.7 on the baseline (libm fma).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use isoloci::cpu::Isa;
