@@ -215,14 +215,7 @@ fn maps_are_bit_identical_whatever_the_thread_count() {
 
 /// The bits of every map, theta map and integral of a set.
 fn bits(set: &MapSet) -> Vec<u64> {
-    let mut v: Vec<u64> = set
-        .maps
-        .iter()
-        .flat_map(|m| m.kappa.iter().chain(&m.theta).map(|x| x.to_bits()))
-        .collect();
-    v.extend(set.theta_integral.map(f64::to_bits));
-    v.push(set.theta_measure.to_bits());
-    v
+    set.to_bits()
 }
 
 #[test]

@@ -416,6 +416,19 @@ impl MapSet {
         }
     }
 
+    /// Every number of the set (maps, theta maps, integrals, measure) as its
+    /// bits: two computations are the same when these are equal.
+    pub fn to_bits(&self) -> Vec<u64> {
+        let mut v: Vec<u64> = self
+            .maps
+            .iter()
+            .flat_map(|m| m.kappa.iter().chain(&m.theta).map(|x| x.to_bits()))
+            .collect();
+        v.extend(self.theta_integral.map(f64::to_bits));
+        v.push(self.theta_measure.to_bits());
+        v
+    }
+
     /// Whether matrix slot `m` (0 Abar, 1 B, 2 Kbar) was computed.
     pub fn has(&self, m: usize) -> bool {
         self.which[m]

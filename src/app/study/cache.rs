@@ -128,14 +128,7 @@ mod tests {
     use crate::parallel::Parallelism;
 
     fn bits(set: &MapSet) -> Vec<u64> {
-        let mut v: Vec<u64> = set
-            .maps
-            .iter()
-            .flat_map(|m| m.kappa.iter().chain(&m.theta).map(|x| x.to_bits()))
-            .collect();
-        v.extend(set.theta_integral.map(f64::to_bits));
-        v.push(set.theta_measure.to_bits());
-        v
+        set.to_bits()
     }
 
     #[test]
