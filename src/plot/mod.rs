@@ -326,9 +326,8 @@ fn render(fig: &(impl Figure + Sync), stem: &Path) -> Result<Vec<PathBuf>, PlotE
     let drawn = std::thread::scope(|s| {
         let svg_done = s.spawn(draw_svg);
         let png_done = draw_png();
-        let svg_done = svg_done
-            .join()
-            .unwrap_or_else(|_| Err(PlotError("drawing the SVG panicked".into())));
+        // A panic there is a bug: it goes on as the panic it was.
+        let svg_done = svg_done.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
         png_done.and(svg_done)
     });
     match drawn {
