@@ -336,3 +336,63 @@ fn the_batch_kernel_gives_each_pose_what_one_pose_alone_gives() {
         }
     }
 }
+
+#[test]
+fn the_area_weighted_mean_kappa_star_is_closer_to_the_fine_grid_than_the_plain_mean() {
+    // The paper's design (R/r = 2, l/r = 2, R the circumradius), both
+    // modes, the three matrices: the mean at 101² against a 4× finer grid
+    // (404²). The area-weighted rule (cells crossed by the polygon's
+    // boundary evaluated at the centroid of their part inside, weighted by
+    // its area) against the plain mean over the cells whose centre is
+    // reachable, which counts a boundary cell whole or not at all.
+    // Measured (2026-12-20): area-weighted |101² - 404²| 3.0e-5 (Abar, WM1)
+    // to 6.0e-4 (B), the plain mean 1.4e-4 to 2.9e-3: 3 to 5 times closer,
+    // but not the 1e-4 of issue 11 for B and Kbar, whose kappa* falls like
+    // a square root towards the boundary (a leg at its reach: m_i -> 0),
+    // which the midpoint rule on the cells next to it over-estimates (the
+    // error is one-signed, ~h^1.5).
+    let d = Design::with_big_r(1.0, 2.0, 2.0, RReading::Circumradius).unwrap();
+    let par = Parallelism::all_cores().unwrap();
+    let [x0, x1, y0, y1] = default_box(&d);
+    let plain = |set: &MapSet, s: usize| {
+        let v: Vec<f64> = set.maps[s].kappa.iter().copied().filter(|k| k.is_finite()).collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    for mode in [WorkingMode::ALL[0], WorkingMode::ALL[1]] {
+        let at = |n| {
+            kappa_star_maps(
+                &d,
+                mode,
+                Grid::new(x0, x1, y0, y1, n, n),
+                &Search::default(),
+                &par,
+                &|_| {},
+            )
+            .unwrap()
+        };
+        let (coarse, fine) = (at(101), at(404));
+        assert!(
+            coarse.edges.as_ref().is_some_and(|e| e.len() > 100),
+            "the polygon's boundary cells"
+        );
+        for s in 0..3 {
+            let (c, f) = (coarse.mean_kappa_star()[s], fine.mean_kappa_star()[s]);
+            println!(
+                "{mode} matrix {s}: area-weighted 101² {c:.7}, 404² {f:.7}, |diff| {:.1e}; plain mean 101² {:.7}, 404² {:.7}, |diff| {:.1e}",
+                (c - f).abs(),
+                plain(&coarse, s),
+                plain(&fine, s),
+                (plain(&coarse, s) - plain(&fine, s)).abs()
+            );
+            let plain_error = (plain(&coarse, s) - plain(&fine, s)).abs();
+            assert!(
+                (c - f).abs() * 2.5 <= plain_error,
+                "{mode} matrix {s}: the area-weighted mean is off by {:.1e}, the plain one by {plain_error:.1e}",
+                (c - f).abs()
+            );
+            if s == 0 && mode == WorkingMode::ALL[0] {
+                assert!((c - f).abs() <= 1e-4, "Abar, WM1: {c} at 101² against {f} at 404²");
+            }
+        }
+    }
+}

@@ -26,10 +26,11 @@ use crate::analysis::optimize::{Objective, brent_max_of};
 use crate::cpu::{Isa, multiversion};
 use crate::kinematics::design::Design;
 use crate::kinematics::error::DesignError;
+use crate::kinematics::geometry::V2;
 use crate::kinematics::geometry::{Pose, wrap_angle};
 use crate::kinematics::jacobian::kappas_chunked;
 use crate::kinematics::mode::WorkingMode;
-use crate::kinematics::workspace::{Interval, reach_at};
+use crate::kinematics::workspace::{Interval, clip, polygon, reach_at};
 use crate::parallel::Parallelism;
 
 /// How kappa* is searched over theta.
@@ -326,13 +327,86 @@ pub fn kappa_star_maps_on(
         out
     };
     let cells: Vec<Vec<Option<PointResult>>> = par.map(grid.ny, rows);
-    Ok(MapSet::assemble(
-        design,
-        mode,
-        grid,
-        cells.into_iter().flatten().collect(),
-        which,
-    ))
+    // Where the workspace is a polygon, the cells its boundary crosses are
+    // evaluated again at the centroid of their part inside (the means'
+    // quadrature: `MapSet::mean_kappa_star`).
+    let edges = edge_cells(design, &grid).map(|parts| {
+        par.map(parts.len(), |k| {
+            let (cell, area, c) = parts[k];
+            let r = point_on(isa, design, mode, c.x, c.y, search, which);
+            EdgeCell {
+                cell,
+                area,
+                kappa: r.map_or([f64::NAN; 3], |r| r.best.map(|b| b.0)),
+            }
+        })
+    });
+    let mut set = MapSet::assemble(design, mode, grid, cells.into_iter().flatten().collect(), which);
+    set.edges = edges;
+    Ok(set)
+}
+
+/// The cells of `grid` that the workspace's boundary crosses, with the
+/// area and the centroid of their part inside it, when the workspace is a
+/// polygon (the paper's 3-PRR without a stroke); None otherwise.
+fn edge_cells(design: &Design, grid: &Grid) -> Option<Vec<(usize, f64, V2)>> {
+    let paper = design.paper().filter(|p| p.stroke.is_none())?;
+    let poly = polygon(design, paper);
+    let n = poly.len();
+    // Counter-clockwise polygon: inside is left of each edge, a·p <= b.
+    let edges: Vec<(V2, f64)> = (0..n)
+        .map(|k| {
+            let (p, q) = (poly[k], poly[(k + 1) % n]);
+            let a = V2::new(q.y - p.y, p.x - q.x);
+            (a, a.dot(&p))
+        })
+        .collect();
+    let full = grid.cell_area();
+    let mut out = Vec::new();
+    for j in 0..grid.ny {
+        for i in 0..grid.nx {
+            let (x0, y0) = (grid.x0 + i as f64 * grid.dx(), grid.y0 + j as f64 * grid.dy());
+            let (x1, y1) = (x0 + grid.dx(), y0 + grid.dy());
+            let mut part = vec![V2::new(x0, y0), V2::new(x1, y0), V2::new(x1, y1), V2::new(x0, y1)];
+            for &(a, b) in &edges {
+                part = clip(&part, a, b);
+                if part.len() < 3 {
+                    break;
+                }
+            }
+            if part.len() < 3 {
+                continue;
+            }
+            // Shoelace area and centroid.
+            let (mut a2, mut cx, mut cy) = (0.0, 0.0, 0.0);
+            for k in 0..part.len() {
+                let (p, q) = (part[k], part[(k + 1) % part.len()]);
+                let w = p.x * q.y - q.x * p.y;
+                a2 += w;
+                cx += (p.x + q.x) * w;
+                cy += (p.y + q.y) * w;
+            }
+            let area = 0.5 * a2;
+            if area > 0.0 && area < full * (1.0 - 1e-9) {
+                out.push((grid.index(i, j), area, V2::new(cx / (3.0 * a2), cy / (3.0 * a2))));
+            }
+        }
+    }
+    Some(out)
+}
+
+/// A cell the workspace's boundary crosses: the area of its part inside
+/// (m²) and kappa* at that part's centroid (`[Abar, B, Kbar]`; NaN for a
+/// matrix not computed, or if the centroid missed the workspace by a
+/// rounding error).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EdgeCell {
+    /// Cell index in the grid.
+    pub cell: usize,
+    /// Area of the part inside the workspace (m²).
+    pub area: f64,
+    /// kappa* at its centroid, per matrix.
+    pub kappa: [f64; 3],
 }
 
 multiversion!(fn row_on => row(design: &Design, mode: WorkingMode, grid: &Grid, j: usize, search: &Search, which: [bool; 3]) -> Vec<Option<PointResult>>);
@@ -368,6 +442,9 @@ pub struct MapSet {
     /// The matrices computed (`[Abar, B, Kbar]`); the others' maps and
     /// integrals are NaN.
     pub which: [bool; 3],
+    /// Where the workspace is a polygon, the cells its boundary crosses,
+    /// evaluated at the centroids of their parts inside.
+    pub edges: Option<Vec<EdgeCell>>,
 }
 
 impl MapSet {
@@ -413,6 +490,7 @@ impl MapSet {
             theta_integral,
             theta_measure,
             which,
+            edges: None,
         }
     }
 
@@ -426,6 +504,11 @@ impl MapSet {
             .collect();
         v.extend(self.theta_integral.map(f64::to_bits));
         v.push(self.theta_measure.to_bits());
+        for e in self.edges.iter().flatten() {
+            v.push(e.cell as u64);
+            v.push(e.area.to_bits());
+            v.extend(e.kappa.map(f64::to_bits));
+        }
         v
     }
 
@@ -447,21 +530,52 @@ impl MapSet {
             self.maps[m].kappa.fill(f64::NAN);
             self.maps[m].theta.fill(f64::NAN);
             self.theta_integral[m] = f64::NAN;
+            for e in self.edges.iter_mut().flatten() {
+                e.kappa[m] = f64::NAN;
+            }
         }
         self.which = which;
         self
     }
 
-    /// Mean of kappa* over the reachable cells (the paper's kappa-bar), per
+    /// Mean of kappa* over the workspace (the paper's kappa-bar), per
     /// matrix.
+    ///
+    /// Where the workspace is a polygon (the paper's 3-PRR without a
+    /// stroke), the midpoint rule on the cells inside it and, on each cell
+    /// its boundary crosses, kappa* at the centroid of the part inside
+    /// weighted by that part's area: second order in the cell size, where
+    /// the plain mean over the cells whose centre is reachable is first
+    /// order (its boundary cells count whole or not at all). Elsewhere that
+    /// plain mean.
     pub fn mean_kappa_star(&self) -> [f64; 3] {
-        self.maps.clone().map(|m| {
-            let v: Vec<f64> = m.kappa.iter().copied().filter(|k| k.is_finite()).collect();
-            if v.is_empty() {
-                f64::NAN
-            } else {
-                v.iter().sum::<f64>() / v.len() as f64
+        std::array::from_fn(|s| {
+            let kappa = &self.maps[s].kappa;
+            let Some(edges) = &self.edges else {
+                let v: Vec<f64> = kappa.iter().copied().filter(|k| k.is_finite()).collect();
+                return if v.is_empty() {
+                    f64::NAN
+                } else {
+                    v.iter().sum::<f64>() / v.len() as f64
+                };
+            };
+            let mut edge = vec![false; kappa.len()];
+            for e in edges {
+                edge[e.cell] = true;
             }
+            let full = self.maps[s].grid.cell_area();
+            let (mut sum, mut weight) = (0.0, 0.0);
+            for (c, &k) in kappa.iter().enumerate() {
+                if !edge[c] && k.is_finite() {
+                    sum += k * full;
+                    weight += full;
+                }
+            }
+            for e in edges.iter().filter(|e| e.kappa[s].is_finite()) {
+                sum += e.kappa[s] * e.area;
+                weight += e.area;
+            }
+            if weight > 0.0 { sum / weight } else { f64::NAN }
         })
     }
 
