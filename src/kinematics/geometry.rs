@@ -118,11 +118,19 @@ impl Pose {
 }
 
 /// Wraps an angle (rad) into (-pi, pi].
+#[inline]
 pub fn wrap_angle(a: f64) -> f64 {
     if !a.is_finite() {
         return a;
     }
-    let mut t = a.rem_euclid(2.0 * PI); // [0, 2pi)
+    // |a| < 2pi (every orientation the maps scan): `rem_euclid` is a (fmod
+    // of such an a is exact) or fl(a + 2pi) for a < 0; the same bits
+    // without the fmod call.
+    let mut t = if a.abs() < 2.0 * PI {
+        if a < 0.0 { a + 2.0 * PI } else { a }
+    } else {
+        a.rem_euclid(2.0 * PI) // [0, 2pi)
+    };
     if t > PI {
         t -= 2.0 * PI;
     }
@@ -177,6 +185,45 @@ mod tests {
             assert!((r.e.dot(&r.n)).abs() < 1e-15);
         }
         assert!((rs[0].n.dot(&rs[1].n) + 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn wrap_angle_gives_the_bits_of_rem_euclid() {
+        let old = |a: f64| {
+            let mut t = a.rem_euclid(2.0 * PI);
+            if t > PI {
+                t -= 2.0 * PI;
+            }
+            t
+        };
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        for k in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let u = (x >> 11) as f64 / (1u64 << 53) as f64;
+            let a = match k % 4 {
+                0 => (u - 0.5) * 4.0 * PI,
+                1 => (u - 0.5) * 40.0,
+                2 => 2.0 * PI * if u < 0.5 { -1.0 } else { 1.0 } * (1.0 - u * 1e-15),
+                _ => f64::from_bits(x) % 100.0,
+            };
+            if a.is_finite() {
+                assert_eq!(wrap_angle(a).to_bits(), old(a).to_bits(), "{a:e}");
+            }
+        }
+        for a in [
+            0.0,
+            -0.0,
+            PI,
+            -PI,
+            2.0 * PI,
+            -2.0 * PI,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+        ] {
+            assert_eq!(wrap_angle(a).to_bits(), old(a).to_bits(), "{a:e}");
+        }
     }
 
     #[test]
