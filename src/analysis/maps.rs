@@ -367,7 +367,16 @@ fn edge_cells(design: &Design, grid: &Grid) -> Option<Vec<(usize, f64, V2)>> {
         for i in 0..grid.nx {
             let (x0, y0) = (grid.x0 + i as f64 * grid.dx(), grid.y0 + j as f64 * grid.dy());
             let (x1, y1) = (x0 + grid.dx(), y0 + grid.dy());
-            let mut part = vec![V2::new(x0, y0), V2::new(x1, y0), V2::new(x1, y1), V2::new(x0, y1)];
+            let corners = [V2::new(x0, y0), V2::new(x1, y0), V2::new(x1, y1), V2::new(x0, y1)];
+            // Most cells are wholly inside (every corner within every edge)
+            // or wholly outside one edge: no clipping for those.
+            let side = |&(a, b): &(V2, f64)| corners.map(|c| a.dot(&c) - b);
+            if edges.iter().all(|e| side(e).iter().all(|&f| f <= 0.0))
+                || edges.iter().any(|e| side(e).iter().all(|&f| f > 0.0))
+            {
+                continue;
+            }
+            let mut part = corners.to_vec();
             for &(a, b) in &edges {
                 part = clip(&part, a, b);
                 if part.len() < 3 {

@@ -219,10 +219,11 @@ impl Jacobians {
         let mut kb = [STAND_IN; P];
         let mut has = [(false, false); P];
         for p in 0..P {
-            if let Some((a, k)) = js[p].unit_rows() {
+            // Kbar's rows (nine divisions) only when Kbar is asked for.
+            if let Some(a) = js[p].unit_abar() {
                 ab[p] = a;
                 has[p].0 = true;
-                if let Some(k) = k {
+                if let Some(k) = want_k.then(|| js[p].kbar_scaled_rows_of(&a)).flatten() {
                     kb[p] = k;
                     has[p].1 = true;
                 }
@@ -256,6 +257,14 @@ impl Jacobians {
     /// scaling that suits the unscaled kernel.
     #[inline(always)]
     fn unit_rows(&self) -> Option<Rows2> {
+        let ab = self.unit_abar()?;
+        let kb = self.kbar_scaled_rows_of(&ab);
+        Some((ab, kb))
+    }
+
+    /// The Abar part of [`Jacobians::unit_rows`].
+    #[inline(always)]
+    fn unit_abar(&self) -> Option<[[f64; 3]; 3]> {
         let a = &self.a_rows;
         // max(|l_x|, |l_y|) of leg 1 is within a factor sqrt(2) of l.
         let l = a[0][0].abs().max(a[0][1].abs());
@@ -274,11 +283,7 @@ impl Jacobians {
                 finite &= v.is_finite();
             }
         }
-        if !finite {
-            return None;
-        }
-        let kb = self.kbar_scaled_rows_of(&ab);
-        Some((ab, kb))
+        finite.then_some(ab)
     }
 
     /// det A = 0 (to [`SINGULAR_KAPPA`] in kappa(Abar)).
@@ -401,13 +406,14 @@ pub(crate) fn kappas_chunked<const P: usize, const L: usize>(
     let mut k0 = 0;
     while k0 < n {
         let len = P.min(n - k0);
-        // The last chunk is padded with its last pose, and an unreachable
-        // pose is stood in for by a reachable one of its chunk: computed,
-        // not kept (lanes never mix, so the others' bits do not change).
+        // The lanes past the last pose, and an unreachable pose, take a
+        // reachable pose of the chunk: computed, not kept (lanes never mix,
+        // so the others' bits do not change).
+        // (The padding lanes are not solved again: they take the stand-in.)
         let mut js = [None; P];
         let mut stand_in = None;
-        for (p, j) in js.iter_mut().enumerate() {
-            *j = design.jacobians_pinned(pose(k0 + p.min(len - 1)), mode, pin);
+        for (p, j) in js.iter_mut().enumerate().take(len) {
+            *j = design.jacobians_pinned(pose(k0 + p), mode, pin);
             stand_in = stand_in.or(*j);
         }
         match stand_in {
