@@ -145,3 +145,68 @@ fn a_loop_through_a_fold_is_lost_not_jumped() {
         before.min_abs_det()
     );
 }
+
+/// The same two loops driven in the simulator (rapier2d-f64, spring
+/// actuators, physical masses): only the joints are commanded, and the
+/// simulated platform ends in another assembly mode after the loop around
+/// the cusp, in the same one after the other loop; det A at the simulated
+/// pose keeps its sign at every step; the actuator forces stay bounded.
+/// Coarse (10 s per loop at 1 kHz, timed by the analytic motion);
+/// `scenarios/assembly_mode_change.toml` drives the full one.
+#[test]
+fn the_simulated_mechanism_changes_assembly_mode_around_the_cusp_only() {
+    use isoloci::sim::{JointDriveSettings, drive_joints};
+    let d = designs::six_mode_rpr();
+    let wm1 = WorkingMode::ALL[0];
+    let sols = d.direct(START).unwrap();
+    let start = sols
+        .iter()
+        .find(|s| (s.pose.theta - 0.585673).abs() < 1e-5)
+        .unwrap()
+        .pose;
+    let s = JointDriveSettings {
+        duration: 10.0,
+        hold: 0.3,
+        ..JointDriveSettings::default()
+    };
+    for (centre, changes) in [([13.85146, 9.0], true), ([START[1], START[2] + 0.5], false)] {
+        let path = circle(centre);
+        // Timed by the motion the analysis predicts, so that the platform's
+        // swing near the cusp is not a whip.
+        let tr = track(&d, wm1, start, &path, 4000).unwrap();
+        let u_of = isoloci::analysis::assembly::retime(&tr, &path, d.char_len());
+        let timed = |sigma: f64| path(u_of(sigma));
+        let run = drive_joints(&d, wm1, start, &timed, &s).unwrap();
+        let end = run.end;
+        let nearest = sols
+            .iter()
+            .enumerate()
+            .min_by(|a, b| {
+                let dist = |p: &Pose| (p.p() - end.p()).norm() + wrap_angle(p.theta - end.theta).abs();
+                dist(&a.1.pose).total_cmp(&dist(&b.1.pose))
+            })
+            .unwrap();
+        let gap = (nearest.1.pose.p() - end.p()).norm() + wrap_angle(nearest.1.pose.theta - end.theta).abs();
+        println!(
+            "loop about {centre:?}: {:?}, ends at {end:?}, DK solution {} (gap {gap:.2e}); det A {:?}, flips {}, peak force {:.3e} N, joint error {:.2e} m, violation {:.2e} m",
+            run.status,
+            nearest.0 + 1,
+            run.det_a,
+            run.det_a_sign_flips,
+            run.peak_force,
+            run.max_joint_error,
+            run.max_constraint_violation
+        );
+        assert_eq!(run.det_a_sign_flips, 0, "det A changed sign");
+        assert!(gap < 1e-3 * d.scale(), "the end is no DK solution of START");
+        assert_eq!(!same_loose(&nearest.1.pose, &start), changes);
+        // Bounded: no external load, so the forces are the inertial and
+        // damping loads of the motion (measured 297 and 352 N at 10 s, 105
+        // and 143 N at 20 s; they fall as the drive slows).
+        assert!(run.peak_force < 1e3, "peak force {}", run.peak_force);
+    }
+}
+
+fn same_loose(a: &Pose, b: &Pose) -> bool {
+    (a.p() - b.p()).norm() + wrap_angle(a.theta - b.theta).abs() < 1e-6
+}

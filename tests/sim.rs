@@ -100,7 +100,7 @@ fn the_assembled_model_closes_every_loop_at_t0() {
             let p = m.pose();
             assert!((p.x - pose.x).abs() + (p.y - pose.y).abs() + (p.theta - pose.theta).abs() <= 1e-12);
             for i in 0..3 {
-                assert!((m.rho()[i] - q.q[i]).abs() <= 1e-12, "{topology:?}: rho_{i}");
+                assert!((m.q()[i] - q.q[i]).abs() <= 1e-12, "{topology:?}: rho_{i}");
             }
         }
     }

@@ -264,3 +264,78 @@ fn newton2(f: &dyn Fn(f64, f64) -> Option<[f64; 2]>, x0: [f64; 2]) -> Option<(f6
     }
     None
 }
+
+/// A retiming of a joint path by the motion it makes: `sigma` in [0, 1] is
+/// the fraction of the combined length `|dq| + |(dx, dy, L·dtheta)|`
+/// travelled along `track` (the continuation of the path), so that a
+/// uniform `sigma` moves the platform at a bounded speed even where the
+/// direct kinematics nearly folds (near a cusp, a small joint motion swings
+/// the platform far). Returns the path parameter u for each sigma, by
+/// linear interpolation between the track's steps.
+pub fn retime(track: &Track, path: &dyn Fn(f64) -> [f64; 3], char_len: f64) -> impl Fn(f64) -> f64 + use<> {
+    let mut s = vec![0.0; track.u.len()];
+    for k in 1..track.u.len() {
+        let (a, b) = (track.poses[k - 1], track.poses[k]);
+        let (qa, qb) = (path(track.u[k - 1]), path(track.u[k]));
+        let dq = ((qb[0] - qa[0]).powi(2) + (qb[1] - qa[1]).powi(2) + (qb[2] - qa[2]).powi(2)).sqrt();
+        let dx =
+            crate::kinematics::geometry::normalised_norm(b.x - a.x, b.y - a.y, wrap_angle(b.theta - a.theta), char_len);
+        s[k] = s[k - 1] + dq + dx;
+    }
+    let total = s.last().copied().unwrap_or(0.0);
+    let u = track.u.clone();
+    move |sigma: f64| {
+        if total <= 0.0 || u.len() < 2 {
+            return sigma.clamp(0.0, 1.0);
+        }
+        let target = sigma.clamp(0.0, 1.0) * total;
+        let k = s.partition_point(|&v| v < target).clamp(1, s.len() - 1);
+        let span = s[k] - s[k - 1];
+        let f = if span > 0.0 { (target - s[k - 1]) / span } else { 0.0 };
+        u[k - 1] + f * (u[k] - u[k - 1])
+    }
+}
+
+/// The parallel-singularity curve of a 3-RPR in the slice q_1 = `q1`, as
+/// polylines in (q_2, q_3): the level-0 contour of det A over an `n × n`
+/// grid of (alpha, phi) (the parametrisation of the module doc), each
+/// vertex mapped through the inverse kinematics. None for another family.
+pub fn singular_curve(design: &Design, q1: f64, n: usize) -> Option<Vec<Vec<(f64, f64)>>> {
+    use crate::analysis::contour::contour_lines;
+    use crate::analysis::grid::Grid;
+    let Legs::Rpr(legs) = design.legs() else { return None };
+    let a1 = legs[0].a;
+    let beta1 = design.platform().points()[0];
+    let mode = WorkingMode::ALL[0];
+    let pi = std::f64::consts::PI;
+    let pose_of = |alpha: f64, phi: f64| -> Pose {
+        let (s, c) = phi.sin_cos();
+        let b1 = a1 + V2::new(alpha.cos(), alpha.sin()) * q1;
+        let p = b1 - V2::new(c * beta1.x - s * beta1.y, s * beta1.x + c * beta1.y);
+        Pose::new(p.x, p.y, phi)
+    };
+    let grid = Grid::new(-pi, pi, -pi, pi, n, n);
+    let (dx, dy) = (grid.dx(), 2.0 * pi / n as f64);
+    let mut values = vec![f64::NAN; n * n];
+    for j in 0..n {
+        for i in 0..n {
+            let pose = pose_of(-pi + (i as f64 + 0.5) * dx, -pi + (j as f64 + 0.5) * dy);
+            values[grid.index(i, j)] = design.jacobians_at(pose, mode).map_or(f64::NAN, |jac| jac.det_a());
+        }
+    }
+    let lines = contour_lines(&grid, &values, 0.0);
+    Some(
+        lines
+            .into_iter()
+            .map(|line| {
+                line.into_iter()
+                    .filter_map(|(alpha, phi)| {
+                        let q = design.inverse(pose_of(alpha, phi), mode).ok()?;
+                        Some((q.q[1], q.q[2]))
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .filter(|l| l.len() >= 2)
+            .collect(),
+    )
+}

@@ -107,6 +107,15 @@ impl Family {
             _ => "N",
         }
     }
+
+    /// The unit of the actuator stiffnesses k_i: `N/m`, or `N·m/rad` for a
+    /// 3-RRR.
+    pub fn stiffness_unit(self) -> &'static str {
+        match self {
+            Family::Rrr => "N·m/rad",
+            _ => "N/m",
+        }
+    }
 }
 
 /// The three legs, all of one family.

@@ -145,10 +145,12 @@
 //! the compliant actuators, not integration error), 4.7e-4 m at
 //! kappa(Kbar) = 0.105; ideal actuators track to 4e-8 m and 4.5e-6 m.
 
+mod joint_drive;
 mod model;
 mod probe;
 mod trajectory;
 
+pub use joint_drive::{JointDrive, JointDriveSettings, JointRow, drive_joints};
 pub use model::{Actuation, LIMITS, Limits, MAX_SIM_WORK, MassModel, Mechanism, SUBSTEP_WORK, SimSettings, Topology};
 pub use probe::{
     PROBE_LIMITS, ProbeLimits, ProbeMasses, ProbeResult, ProbeSettings, ProbeStatus, ProbeTiming, Rows, probe,

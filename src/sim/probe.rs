@@ -383,7 +383,7 @@ struct Settled {
 
 fn state_rates(m: &Mechanism, char_len: f64) -> [f64; 6] {
     let t = m.twist();
-    let r = m.rho_dot();
+    let r = m.q_dot();
     [t[0], t[1], char_len * t[2], r[0], r[1], r[2]]
 }
 
@@ -545,11 +545,8 @@ fn settle_all(
     rho_steps: [f64; 3],
 ) -> Result<Vec<Settled>, SimError> {
     let sim = ps.resolved();
-    let slider_masses = ps.per_slider_masses();
-    let build = || -> Result<Mechanism, SimError> {
-        let ms = slider_masses.unwrap_or([sim.masses.slider_mass; 3]);
-        Mechanism::with_slider_masses(design, pose, mode, &sim, ms)
-    };
+    let qs = ps.per_slider_masses();
+    let build = || -> Result<Mechanism, SimError> { Mechanism::with_masses(design, pose, mode, &sim, qs) };
 
     let mut runs: Vec<Settled> = Vec::with_capacity(12);
     let n_kinds = if ps.jacobian { 2 } else { 1 };

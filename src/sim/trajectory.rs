@@ -545,7 +545,7 @@ pub fn drive(
                 t,
                 pose,
                 commanded,
-                rho: mech.rho(),
+                rho: mech.q(),
                 forces: mech.actuator_forces(),
                 constraint_violation: viol,
                 tracking_error: err,

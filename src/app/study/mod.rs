@@ -10,6 +10,7 @@
 //! of the table before the kind's own keys are read. Each kind says which
 //! designs it runs on ([`Spec::RUNS_ON`]).
 
+mod assembly_mode_change;
 mod cache;
 mod direct_kinematics;
 mod figures;
@@ -62,6 +63,7 @@ pub static KINDS: &[Kind] = &[
     kind::<sim_map::SimMap>(),
     kind::<singularity_approach::SingularityApproach>(),
     kind::<workspace::Workspace>(),
+    kind::<assembly_mode_change::AssemblyModeChange>(),
 ];
 
 /// The kind names, in registry order.
@@ -101,6 +103,8 @@ pub enum RunsOn {
     /// A symmetric design: the paper's, or a symmetric 3-RPR or 3-RRR
     /// `[design]`.
     Symmetric,
+    /// A 3-RPR of any geometry.
+    Rpr,
 }
 
 impl RunsOn {
@@ -109,6 +113,7 @@ impl RunsOn {
         match self {
             RunsOn::Any => true,
             RunsOn::Prr => d.family() == Family::Prr,
+            RunsOn::Rpr => d.family() == Family::Rpr,
             RunsOn::Paper => d.paper().is_some(),
             RunsOn::Symmetric => !matches!(d.origin(), crate::kinematics::design::Origin::Mechanism),
         }
@@ -119,6 +124,7 @@ impl RunsOn {
         match self {
             RunsOn::Any => "any design",
             RunsOn::Prr => "a 3-PRR (any geometry)",
+            RunsOn::Rpr => "a 3-RPR (any geometry)",
             RunsOn::Paper => "the paper's symmetric 3-PRR ([design] with r, l and R or rail_offset)",
             RunsOn::Symmetric => "a symmetric [design] (the paper's 3-PRR, or family = \"RPR\" | \"RRR\")",
         }

@@ -45,7 +45,7 @@ impl Spec for SimMap {
         orientation: OrientationRule::Optional,
     };
 
-    const RUNS_ON: RunsOn = RunsOn::Prr;
+    const RUNS_ON: RunsOn = RunsOn::Any;
 
     fn validate(&self, common: &Common, _: &Design) -> Result<(), KeyError> {
         let n = common.map().resolution as f64;
@@ -435,7 +435,8 @@ fn run(ctx: &Ctx, common: &Common, s: &SimMap) -> Result<StudyOutput, StudyError
         sci(overall.jacobian.max)
     );
     let report = format!(
-        "## {name} (sim_map)\n\nThe static probe at every reachable cell of a {resolution}×{resolution} grid in {mode}, {orient}, k = {k:?} N/m; three simulated estimates of kappa(Kbar) (from the stiffness, the actuator forces and the kinematic Jacobian) beside the analytic map, and their errors. Statistics of |kappa_sim - kappa| by band of analytic kappa:\n\n{table}\n{}",
+        "## {name} (sim_map)\n\nThe static probe at every reachable cell of a {resolution}×{resolution} grid in {mode}, {orient}, k = {k:?} {}; three simulated estimates of kappa(Kbar) (from the stiffness, the actuator forces and the kinematic Jacobian) beside the analytic map, and their errors. Statistics of |kappa_sim - kappa| by band of analytic kappa:\n\n{table}\n{}",
+        ctx.design.family().stiffness_unit(),
         md_images(&files, &title)
     );
     let agreement = vec![Agreement {

@@ -35,7 +35,7 @@ impl Spec for SimProbe {
         map: None,
         orientation: OrientationRule::None,
     };
-    const RUNS_ON: RunsOn = RunsOn::Prr;
+    const RUNS_ON: RunsOn = RunsOn::Any;
 
     fn validate(&self, _: &Common, _: &Design) -> Result<(), KeyError> {
         check_poses(&self.poses)?;
@@ -192,8 +192,9 @@ fn run(ctx: &Ctx, name: &str, s: &SimProbe) -> Result<StudyOutput, StudyError> {
         worst(|r| r.kappa_k_abs_err)
     );
     let report = format!(
-        "## {name} (sim_probe)\n\nStatic probes of the simulated mechanism (rapier2d-f64) in {mode}, k = {:?} N/m: simulated against analytic compliance (relative Frobenius error), actuator forces per unit wrench against -K⁻ᵀ, the Jacobian from small actuator displacements against K⁻¹, and sqrt(kappa) of the normalised simulated stiffness against kappa(Kbar). Wall times are the only column that changes from run to run.\n\n{table}",
-        s.k.values()
+        "## {name} (sim_probe)\n\nStatic probes of the simulated mechanism (rapier2d-f64) in {mode}, k = {:?} {}: simulated against analytic compliance (relative Frobenius error), actuator forces per unit wrench against -K⁻ᵀ, the Jacobian from small actuator displacements against K⁻¹, and sqrt(kappa) of the normalised simulated stiffness against kappa(Kbar). Wall times are the only column that changes from run to run.\n\n{table}",
+        s.k.values(),
+        ctx.design.family().stiffness_unit()
     );
     let settled_k: Vec<f64> = results
         .iter()

@@ -6,7 +6,7 @@ use super::{Agreement, Common, Ctx, RunsOn, Shared, Spec, StudyError, StudyOutpu
 use crate::app::format::{Mode, PathDef, TrajectorySettingsDef, TrajectoryStatusDef};
 use crate::app::keys::{ANGLE_LIMIT, COORDINATE_LIMIT, Fixed, KeyError, Stiffness, check_list, check_pose, sim_key};
 use crate::app::output::{Csv, num, write_json_sorted};
-use crate::kinematics::design::Design;
+use crate::kinematics::design::{Design, Family};
 use crate::kinematics::error::number;
 use crate::kinematics::geometry::{Pose, angle_diff, normalised_norm};
 use crate::kinematics::mode::WorkingMode;
@@ -162,7 +162,7 @@ impl SimTrajectory {
 impl Spec for SimTrajectory {
     const KIND: &'static str = "sim_trajectory";
     const SHARED: Shared = Shared::NONE;
-    const RUNS_ON: RunsOn = RunsOn::Prr;
+    const RUNS_ON: RunsOn = RunsOn::Any;
 
     fn validate(&self, _: &Common, design: &Design) -> Result<(), KeyError> {
         if let Some(k) = self.k {
@@ -442,9 +442,10 @@ fn or_null<T: ToString>(v: Option<T>) -> String {
     v.map_or_else(|| "null".into(), |v| v.to_string())
 }
 
-/// `<name>.csv`: one row per recorded step.
-fn rows_csv(traj: &Trajectory) -> Csv {
-    let mut csv = Csv::new(&[
+/// `<name>.csv`: one row per recorded step (the joint columns are
+/// `rho1..3` for a 3-PRR, `q1..3` otherwise, as every per-pose output).
+fn rows_csv(traj: &Trajectory, family: Family) -> Csv {
+    let mut head = vec![
         "t",
         "x",
         "y",
@@ -460,7 +461,11 @@ fn rows_csv(traj: &Trajectory) -> Csv {
         "f3",
         "constraint_violation",
         "tracking_error",
-    ]);
+    ];
+    if family != Family::Prr {
+        head[7..10].copy_from_slice(&["q1", "q2", "q3"]);
+    }
+    let mut csv = Csv::new(&head);
     for r in &traj.rows {
         let mut cells = vec![num(r.t), num(r.pose.x), num(r.pose.y), num(r.pose.theta)];
         cells.extend([r.commanded.x, r.commanded.y, r.commanded.theta].map(num));
@@ -570,7 +575,7 @@ fn run(ctx: &Ctx, name: &str, s: &SimTrajectory) -> Result<StudyOutput, StudyErr
     ctx.progress.start(name, 1);
     let traj = drive(ctx.design, mode, &path, &settings).map_err(|e| StudyError::Invalid(e.to_string()))?;
     ctx.progress.finish();
-    let csv = rows_csv(&traj);
+    let csv = rows_csv(&traj, ctx.design.family());
     let (csv_name, json_name) = (format!("{name}.csv"), format!("{name}.json"));
     csv.write(&ctx.dir.join(&csv_name))?;
     let assessment = assess(ctx.design, mode, &traj);
@@ -593,8 +598,9 @@ fn run(ctx: &Ctx, name: &str, s: &SimTrajectory) -> Result<StudyOutput, StudyErr
     let peak = as_stored(assessment.peak_actuator_force);
     let min_kappa = as_stored(assessment.commanded_min_kappa_k);
     let same = fin.and_then(|f| f.same_assembly_as_commanded);
+    let fu = ctx.design.family().force_unit();
     let summary = format!(
-        "{}; max tracking error {:.3e} m, max constraint violation {:.3e} m, peak force {:.3e} N; commanded min kappa(Kbar) {:.3e}",
+        "{}; max tracking error {:.3e} m, max constraint violation {:.3e} m, peak force {:.3e} {}; commanded min kappa(Kbar) {:.3e}",
         if traj.status == TrajectoryStatus::Completed {
             "completed"
         } else {
@@ -603,15 +609,17 @@ fn run(ctx: &Ctx, name: &str, s: &SimTrajectory) -> Result<StudyOutput, StudyErr
         traj.max_tracking_error,
         traj.max_constraint_violation,
         peak,
+        fu,
         min_kappa,
     );
     let report = format!(
-        "## {name} (sim_trajectory)\n\nThe simulated mechanism driven along the path in {mode} ({} steps, {:.3} s): {status}. Largest tracking error {:.3e} m, largest constraint violation {:.3e} m, peak actuator force {:.3e} N. Along the commanded path the analysis gives a smallest kappa(Kbar) of {:.3e} and det A changes sign at t = {}. At the end the simulated pose is assembly mode {} of the final joint coordinates (same assembly as commanded: {}).\n\n{}",
+        "## {name} (sim_trajectory)\n\nThe simulated mechanism driven along the path in {mode} ({} steps, {:.3} s): {status}. Largest tracking error {:.3e} m, largest constraint violation {:.3e} m, peak actuator force {:.3e} {}. Along the commanded path the analysis gives a smallest kappa(Kbar) of {:.3e} and det A changes sign at t = {}. At the end the simulated pose is assembly mode {} of the final joint coordinates (same assembly as commanded: {}).\n\n{}",
         traj.steps,
         traj.duration,
         traj.max_tracking_error,
         traj.max_constraint_violation,
         peak,
+        fu,
         min_kappa,
         serde_json::to_string(&assessment.commanded_det_a_sign_changes_at_t).unwrap_or_default(),
         or_null(fin.and_then(|f| f.simulated_assembly.as_ref()).map(|a| a.solution)),
@@ -623,8 +631,8 @@ fn run(ctx: &Ctx, name: &str, s: &SimTrajectory) -> Result<StudyOutput, StudyErr
         what: format!("trajectory tracking, {mode}"),
         range: format!("{:.2} s; commanded kappa(Kbar) ≥ {:.1e}", traj.duration, min_kappa),
         worst: format!(
-            "tracking {:.1e} m, constraint {:.1e} m, peak force {:.2e} N",
-            traj.max_tracking_error, traj.max_constraint_violation, peak
+            "tracking {:.1e} m, constraint {:.1e} m, peak force {:.2e} {}",
+            traj.max_tracking_error, traj.max_constraint_violation, peak, fu
         ),
         frontier: match (traj.status, same) {
             (TrajectoryStatus::Diverged, _) => format!("diverged: {}", traj.message.clone().unwrap_or_default()),
