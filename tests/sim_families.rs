@@ -11,58 +11,23 @@
 //! the 3-PRR's; measured values sit two to four orders below them (table in
 //! the module docs of `isoloci::sim`; `--ignored report_families` prints it).
 
-use isoloci::kinematics::design::{Legs, Shorthand};
-use isoloci::kinematics::geometry::{Rail, V2, angle_diff};
-use isoloci::kinematics::legs::{PrrLeg, RrrLeg};
+use isoloci::kinematics::geometry::angle_diff;
 use isoloci::sim::{Mechanism, ProbeMasses, ProbeSettings, ProbeStatus, SimSettings, Topology, probe};
 use isoloci::{Design, Pose, WorkingMode};
 
+#[path = "common/designs.rs"]
+mod designs;
+
 fn prr() -> Design {
-    let leg = |p: [f64; 2], deg: f64, l: f64| PrrLeg {
-        rail: Rail::through(V2::new(p[0], p[1]), deg.to_radians()),
-        l,
-        stroke: None,
-    };
-    let legs = [
-        leg([0.1, 1.1], 170.0, 2.1),
-        leg([-0.9, -0.4], 295.0, 1.8),
-        leg([0.95, -0.6], 65.0, 2.3),
-    ];
-    let beta = [V2::new(0.0, 0.9), V2::new(-0.8, -0.45), V2::new(0.7, -0.5)];
-    Design::mechanism(Legs::Prr(legs), beta, None).unwrap()
+    designs::asymmetric_prr()
 }
 
 fn rpr() -> Design {
-    Design::symmetric(&Shorthand::Rpr {
-        r: 1.0,
-        big_r: 3.0,
-        stroke: [1.0, 4.0],
-        offset: 20f64.to_radians(),
-        char_len: None,
-    })
-    .unwrap()
+    designs::symmetric_rpr()
 }
 
 fn rrr() -> Design {
-    let legs = [
-        RrrLeg {
-            a: V2::new(0.0, 2.2),
-            l1: 1.3,
-            l2: 1.1,
-        },
-        RrrLeg {
-            a: V2::new(-1.9, -1.0),
-            l1: 1.2,
-            l2: 1.0,
-        },
-        RrrLeg {
-            a: V2::new(2.0, -1.2),
-            l1: 1.4,
-            l2: 1.2,
-        },
-    ];
-    let beta = [V2::new(0.0, 0.5), V2::new(-0.45, -0.25), V2::new(0.4, -0.3)];
-    Design::mechanism(Legs::Rrr(legs), beta, None).unwrap()
+    designs::asymmetric_rrr()
 }
 
 fn wm(n: i64) -> WorkingMode {

@@ -148,6 +148,7 @@
 mod joint_drive;
 mod model;
 mod probe;
+mod settings;
 mod trajectory;
 
 pub use joint_drive::{JointDrive, JointDriveSettings, JointRow, drive_joints};
