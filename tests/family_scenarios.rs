@@ -390,7 +390,7 @@ fn mechanism_tables_are_refused_with_the_key_named() {
     ));
     assert!(e.contains("study[1].mode") && e.contains("working mode 2"), "{e}");
     let e = check(&format!(
-        "{}\n[[study]]\nname = \"b\"\nkind = \"sim_probe\"\nposes = [[0.0, 0.0, 0.0]]\n",
+        "{}\n[[study]]\nname = \"b\"\nkind = \"workspace\"\n",
         rpr(&good)
     ));
     assert!(e.contains("study[1].design") && e.contains("3-PRR"), "{e}");
