@@ -29,7 +29,7 @@ fn bench(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(2));
     g.throughput(Throughput::Elements(1));
     for (name, settings) in [
-        ("probe_settings_1x32", probe_settings.resolved()),
+        ("probe_settings_1x32", probe_settings.resolved(&design)),
         ("default_dynamics_1kHz_1x4", SimSettings::default()),
     ] {
         let mut m = Mechanism::new(&design, pose, mode, &settings).unwrap();

@@ -21,6 +21,15 @@ mod designs;
 
 const START: [f64; 3] = [14.98, 15.38, 12.0];
 
+/// The start's assembly mode: the DK solution of START at theta = 0.585673
+/// (det A < 0).
+fn start_pose(sols: &[isoloci::kinematics::dk::Assembly]) -> Pose {
+    sols.iter()
+        .find(|s| (s.pose.theta - 0.585673).abs() < 1e-5)
+        .expect("the start's assembly mode")
+        .pose
+}
+
 fn same(d: &Design, a: &Pose, b: &Pose) -> bool {
     (a.p() - b.p()).norm() + d.platform().max_radius() * wrap_angle(a.theta - b.theta).abs() < 1e-8 * d.scale()
 }
@@ -70,11 +79,7 @@ fn a_loop_around_a_cusp_changes_the_assembly_mode_without_a_singularity() {
     let sols = d.direct(START).unwrap();
     assert_eq!(sols.len(), 6);
     // The start: the assembly at theta = 0.585673 (det A < 0).
-    let start = sols
-        .iter()
-        .find(|s| (s.pose.theta - 0.585673).abs() < 1e-5)
-        .unwrap()
-        .pose;
+    let start = start_pose(&sols);
     let path = circle([13.85146, 9.0]);
     let t = track(&d, wm1, start, &path, 8000).unwrap_or_else(|e| panic!("{e}"));
     let end = *t.poses.last().unwrap();
@@ -105,11 +110,7 @@ fn a_loop_that_does_not_go_around_the_cusp_returns_to_its_assembly_mode() {
     let d = designs::six_mode_rpr();
     let wm1 = WorkingMode::ALL[0];
     let sols = d.direct(START).unwrap();
-    let start = sols
-        .iter()
-        .find(|s| (s.pose.theta - 0.585673).abs() < 1e-5)
-        .unwrap()
-        .pose;
+    let start = start_pose(&sols);
     // A circle of radius 0.5 through START, centred above it, far from the
     // cusp at (13.85, 6.26). (START is within about 0.6 of folds of the
     // direct kinematics: wider circles about it meet one and the track is
@@ -129,11 +130,7 @@ fn a_loop_that_does_not_go_around_the_cusp_returns_to_its_assembly_mode() {
 fn a_loop_through_a_fold_is_lost_not_jumped() {
     let d = designs::six_mode_rpr();
     let sols = d.direct(START).unwrap();
-    let start = sols
-        .iter()
-        .find(|s| (s.pose.theta - 0.585673).abs() < 1e-5)
-        .unwrap()
-        .pose;
+    let start = start_pose(&sols);
     let path = circle([START[1], START[2] + 1.0]);
     let lost = track(&d, WorkingMode::ALL[0], start, &path, 4000).unwrap_err();
     assert!(lost.u > 0.0 && lost.u < 1.0, "{lost}");
@@ -159,11 +156,7 @@ fn the_simulated_mechanism_changes_assembly_mode_around_the_cusp_only() {
     let d = designs::six_mode_rpr();
     let wm1 = WorkingMode::ALL[0];
     let sols = d.direct(START).unwrap();
-    let start = sols
-        .iter()
-        .find(|s| (s.pose.theta - 0.585673).abs() < 1e-5)
-        .unwrap()
-        .pose;
+    let start = start_pose(&sols);
     let s = JointDriveSettings {
         duration: 10.0,
         hold: 0.3,

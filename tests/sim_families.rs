@@ -67,8 +67,88 @@ fn every_family_assembles_closed_at_t0_in_every_topology() {
             }
             let p = m.pose();
             assert!((p.x - pose.x).abs() + (p.y - pose.y).abs() + (p.theta - pose.theta).abs() <= 1e-12);
+            // And it is an equilibrium of the model as built: unloaded, with
+            // the targets at the build coordinates, ten steps move nothing
+            // and open no joint (a wrong joint frame would).
+            let mut m = m;
+            for _ in 0..10 {
+                m.step();
+            }
+            let p = m.pose();
+            let moved = (p.x - pose.x).abs() + (p.y - pose.y).abs() + (p.theta - pose.theta).abs();
+            let v = m.constraint_violation();
+            assert!(
+                moved <= 1e-12 && v <= 1e-12,
+                "{label}, {topology:?}: moved {moved:e}, violation {v:e}"
+            );
         }
     }
+}
+
+/// The force sign and scale of every family in every topology: the default
+/// physical model (64 PGS iterations, so that every cut settles) under ±w
+/// for 2 s; half the difference of the forces read back (motor impulses, or
+/// the motor law for multibody motors), and of the motor law itself,
+/// against f = -K⁻ᵀ·w (N, or N·m for the 3-RRR, generalised along +q_i).
+#[test]
+fn static_loads_give_the_analytic_forces_in_every_family_and_topology() {
+    use isoloci::Jacobians;
+    use isoloci::kinematics::statics::actuator_forces;
+    use nalgebra::Vector3;
+    for (label, d, pose, mode) in [
+        ("PRR", prr(), Pose::new(0.1, 0.0, -0.1), wm(1)),
+        ("RPR", rpr(), Pose::new(-0.4, -0.4, 0.0), wm(1)),
+        ("RRR", rrr(), Pose::new(-0.4, -0.4, 0.2), wm(1)),
+    ] {
+        let q = d.inverse(pose, mode).unwrap();
+        let f_an = actuator_forces(&Jacobians::new(&q, d.char_len()), Vector3::new(1.0, -0.5, 0.2) * 1e-2).unwrap();
+        for topology in [Topology::PlatformRooted, Topology::GroundRooted, Topology::AllImpulse] {
+            let s = SimSettings {
+                topology,
+                pgs_iterations: 64,
+                ..SimSettings::default()
+            };
+            let settled = |sign: f64| {
+                let mut m = Mechanism::new(&d, pose, mode, &s).unwrap();
+                m.set_wrench([sign * 1e-2, -sign * 0.5e-2, sign * 0.2e-2]);
+                for _ in 0..2000 {
+                    m.step();
+                }
+                (Vector3::from(m.actuator_forces()), Vector3::from(m.motor_law_forces()))
+            };
+            let ((fp, lp), (fm, lm)) = (settled(1.0), settled(-1.0));
+            let rel = |a: Vector3<f64>| (a - f_an).norm() / f_an.norm();
+            let (e_read, e_law) = (rel((fp - fm) / 2.0), rel((lp - lm) / 2.0));
+            println!("{label} {topology:?}: read back {e_read:.1e}, motor law {e_law:.1e}");
+            assert!(
+                e_read <= 1e-6,
+                "{label}, {topology:?}: forces read back off by {e_read:e}"
+            );
+            assert!(e_law <= 1e-6, "{label}, {topology:?}: motor law off by {e_law:e}");
+        }
+    }
+}
+
+/// A 3-RRR trajectory whose q_3 crosses ±pi (the segment of
+/// `scenarios/stress_families.toml`): the motor targets are unwrapped, so
+/// the platform tracks (measured 2.6e-4 m; it went 1 m off before).
+#[test]
+fn a_rrr_trajectory_crossing_pi_in_a_joint_tracks() {
+    use isoloci::sim::{Path, TrajectorySettings, TrajectoryStatus, drive};
+    let d = rrr();
+    let (from, to) = (Pose::new(-0.1, -0.05, -1.5), Pose::new(0.0, -0.05, -1.5));
+    let (q0, q1) = (d.inverse(from, wm(1)).unwrap().q[2], d.inverse(to, wm(1)).unwrap().q[2]);
+    assert!(q0 > 3.0 && q1 < -3.0, "q_3 from {q0} to {q1}: does not cross pi");
+    let s = TrajectorySettings {
+        sim: SimSettings {
+            k: [1e3; 3],
+            ..SimSettings::default()
+        },
+        ..TrajectorySettings::default()
+    };
+    let t = drive(&d, wm(1), &Path::Segment { from, to }, &s).unwrap();
+    assert_eq!(t.status, TrajectoryStatus::Completed);
+    assert!(t.max_tracking_error < 1e-3, "tracking error {} m", t.max_tracking_error);
 }
 
 #[test]
@@ -222,6 +302,53 @@ fn stress_poses() {
                 p.y,
                 p.theta,
                 kappa(lo)
+            );
+        }
+    }
+}
+
+/// The serial walk of the 3-RRR (leg 1 straightened, b_1 -> 0) and the
+/// parallel walk of the 3-RPR (det A -> 0), probed point by point: every
+/// probe settles, and the compliance and force transmission stay within
+/// the well-conditioned targets (1e-5, 1e-6) down to kappa(Kbar) = 1e-3
+/// (measured at most 6.1e-8 and 4.1e-8).
+#[test]
+fn walks_towards_the_families_singularities_stay_accurate() {
+    use isoloci::analysis::approach::{Target, approach};
+    let ps = ProbeSettings::default();
+    for (label, d, start, mode, target) in [
+        (
+            "RRR serial, leg 1",
+            rrr(),
+            Pose::new(-0.1, -0.05, -1.5),
+            wm(1),
+            Target::Serial { leg: 0 },
+        ),
+        (
+            "RPR parallel",
+            rpr(),
+            Pose::new(0.9, -0.05, -0.3),
+            wm(1),
+            Target::Parallel,
+        ),
+    ] {
+        let walk = approach(&d, mode, start, target, None, 1e-3, 2).unwrap();
+        assert!(walk.points.len() >= 4, "{label}: {} points", walk.points.len());
+        for p in &walk.points {
+            let r = probe(&d, p.pose, mode, &ps);
+            assert_eq!(
+                r.status,
+                ProbeStatus::Converged,
+                "{label} at kappa {}: {:?}",
+                p.kappa_k,
+                r.message
+            );
+            let (c, f) = (r.compliance_rel_err.unwrap(), r.forces_rel_err.unwrap());
+            println!("{label}: kappa {:.2e}, C {c:.1e}, F {f:.1e}", p.kappa_k);
+            assert!(
+                c <= 1e-5 && f <= 1e-6,
+                "{label} at kappa {:.2e}: C {c:e}, F {f:e}",
+                p.kappa_k
             );
         }
     }

@@ -149,7 +149,7 @@ fn point<const P: usize, const L: usize>(
     let o = reach_at(design, mode, x, y)?;
     // Interval ends come from acos of a bound: pin a leg that overshoots
     // |h_i| = l by a rounding error (~eps·scale) at the limit.
-    let pin = 1e-12 * design.scale();
+    let pin = crate::kinematics::ik::PIN * design.scale();
     let mut best = [(f64::NEG_INFINITY, f64::NAN); 3];
     let mut integral = [0.0; 3];
     let n = search.samples.max(2);

@@ -15,6 +15,11 @@ use crate::kinematics::geometry::{Pose, V2};
 use crate::kinematics::legs::{Leg, LegState};
 use crate::kinematics::mode::WorkingMode;
 
+/// How far past a reach or stroke limit (relative to the design's scale) a
+/// pose at a closed-form interval end may lie and still count as at the
+/// limit: the maps' pin, and the simulator's, which probes map poses.
+pub const PIN: f64 = 1e-12;
+
 /// The full configuration of the mechanism at a reachable pose.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Posture {
@@ -113,7 +118,16 @@ impl Design {
     /// stroke).
     #[inline]
     pub fn inverse(&self, pose: Pose, mode: WorkingMode) -> Result<Posture, Unreachable> {
-        let (b, u, g) = self.legs_at(pose, mode, 0.0)?;
+        self.inverse_pinned(pose, mode, 0.0)
+    }
+
+    /// [`Design::inverse`], but a leg that misses its reach or stroke by at
+    /// most `pin` (m, >= 0) is solved as exactly at the limit: for poses the
+    /// maps place at closed-form interval ends ([`PIN`]·scale there), which
+    /// may lie a rounding error outside.
+    #[inline]
+    pub fn inverse_pinned(&self, pose: Pose, mode: WorkingMode, pin: f64) -> Result<Posture, Unreachable> {
+        let (b, u, g) = self.legs_at(pose, mode, pin)?;
         Ok(Posture {
             pose,
             mode,

@@ -13,9 +13,9 @@
 
 use super::SimError;
 use super::model::{Actuation, MAX_SIM_WORK, Mechanism, SimSettings, bad, count_in, in_range};
-use super::trajectory::TrajectoryStatus;
-use crate::kinematics::design::Design;
-use crate::kinematics::geometry::Pose;
+use super::trajectory::{TrajectoryStatus, divergence};
+use crate::kinematics::design::{Design, Family};
+use crate::kinematics::geometry::{Pose, angle_diff};
 use crate::kinematics::mode::WorkingMode;
 
 /// How a joint-space drive is run.
@@ -164,7 +164,12 @@ pub fn drive_joints(
     let det_at = |p: Pose| design.jacobians_at(p, mode).map_or(f64::NAN, |j| j.det_a());
     let det0 = det_at(start);
     let limit = s.divergence * design.scale();
-    let h = 1e-6;
+    // The feed-forward's central difference spans several steps of a
+    // piecewise-linear retiming (`analysis::assembly::retime` interpolates
+    // between 4000 to 8000 track steps), so the velocity does not jump at
+    // each of them.
+    let h = 1e-3;
+    let rad = design.family() == Family::Rrr;
     let mut out = JointDrive {
         status: TrajectoryStatus::Completed,
         message: None,
@@ -198,11 +203,21 @@ pub fn drive_joints(
         let qs = mech.q();
         let det = det_at(pose);
         let bad_state = !viol.is_finite() || !mech.is_finite();
+        // Where the targets are at the end of the step.
+        let u_end = timing(t / s.duration).0;
+        let target = path(u_end);
         if !bad_state {
             out.max_constraint_violation = out.max_constraint_violation.max(viol);
             out.peak_force = forces.iter().fold(out.peak_force, |m, f| m.max(f.abs()));
-            let target = path(timing(t / s.duration).0);
-            out.max_joint_error = (0..3).fold(out.max_joint_error, |m, i| m.max((qs[i] - target[i]).abs()));
+            // Angles compared as angles (a 3-RRR's q wraps at ±pi).
+            out.max_joint_error = (0..3).fold(out.max_joint_error, |m, i| {
+                let gap = if rad {
+                    angle_diff(qs[i], target[i])
+                } else {
+                    qs[i] - target[i]
+                };
+                m.max(gap.abs())
+            });
         }
         if det.is_finite() {
             out.det_a[1] = out.det_a[1].min(det);
@@ -215,8 +230,8 @@ pub fn drive_joints(
         if stop || k + 1 == n_steps || (k + 1) % s.record_every as u64 == 0 {
             out.rows.push(JointRow {
                 t,
-                u: timing(t / s.duration).0,
-                commanded: path(timing(t / s.duration).0),
+                u: u_end,
+                commanded: target,
                 q: qs,
                 pose,
                 det_a: det,
@@ -227,14 +242,7 @@ pub fn drive_joints(
         out.end = pose;
         if stop {
             out.status = TrajectoryStatus::Diverged;
-            out.message = Some(if bad_state {
-                format!("diverged at t = {t:.6} s (step {}): the state became non-finite", k + 1)
-            } else {
-                format!(
-                    "diverged at t = {t:.6} s (step {}): constraint violation {viol:.3e} m exceeds {limit:.3e} m",
-                    k + 1
-                )
-            });
+            out.message = Some(divergence(t, k + 1, bad_state, viol, limit));
             break;
         }
     }

@@ -1,13 +1,22 @@
-//! Physics model of the 3-PRR in rapier2d-f64: the only place the crate
-//! touches rapier. Every conversion between rapier's glam types (`DVec2`,
-//! `Pose2`, `Rot2`) and the analytic core's nalgebra types happens in
-//! `model.rs`; the public API speaks [`Pose`], `[f64; 3]` and nalgebra.
+//! Physics model of every family (3-PRR of any geometry, 3-RPR, 3-RRR) in
+//! rapier2d-f64: the only place the crate touches rapier. Every conversion
+//! between rapier's glam types (`DVec2`, `Pose2`, `Rot2`) and the analytic
+//! core's nalgebra types happens in `model.rs`; the public API speaks
+//! [`Pose`], `[f64; 3]` and nalgebra. The tables below were measured on the
+//! paper's 3-PRR; `docs/model.md`, "Every family", has the bodies, joints,
+//! quasi-static masses, measured accuracy and rapier traps of the 3-RPR and
+//! 3-RRR (`tests/sim_families.rs`).
 //!
-//! - [`Mechanism`] — the mechanism at one pose: ground, three sliders on
-//!   prismatic joints along the rails, three links of length l on revolutes
-//!   at A_i, the platform on revolutes at B_i; spring actuators or ideal
-//!   (kinematic) ones; read-back of pose, rho, actuator forces (N, on the
-//!   slider along +e_i, `docs/model.md`) and the closure-constraint violation (m).
+//! - [`Mechanism`] — the mechanism at one pose. 3-PRR: ground, three sliders
+//!   on prismatic joints along the rails, three links of length l on
+//!   revolutes at A_i, the platform on revolutes at B_i; 3-RPR: cylinders on
+//!   base revolutes, pistons on actuated prismatics, platform revolutes;
+//!   3-RRR: proximal links on actuated base revolutes, distal links on
+//!   elbow revolutes, platform revolutes. Spring actuators or ideal
+//!   (kinematic) ones; read-back of pose, joint coordinates q, actuator
+//!   forces (generalised, along +q_i: N, or N·m for a 3-RRR,
+//!   `docs/model.md`) and the closure-constraint violation (m).
+//! - [`drive_joints`] — a joint-space path (the assembly-mode change).
 //! - [`probe`] / [`probe_batch`] — static probes: compliance, force
 //!   transmission, Jacobian and kappa(Kbar) measured by loading and settling,
 //!   next to the analytic values (see `probe.rs` for the load scaling and
@@ -171,14 +180,6 @@ pub enum SimError {
     /// The pose cannot be assembled in the requested working mode.
     #[error("pose unreachable: {0}")]
     Unreachable(#[from] Unreachable),
-    /// The design is not of a family the simulator builds.
-    #[error(
-        "the simulator builds 3-PRR mechanisms; this design is a 3-{family} (every analysis accepts it, the physics model does not yet)"
-    )]
-    Family {
-        /// The design's family.
-        family: &'static str,
-    },
     /// A setting is out of range.
     #[error("sim setting {field} = {value}: expected {expected}")]
     BadSettings {

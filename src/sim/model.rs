@@ -10,7 +10,7 @@ use super::SimError;
 pub use super::settings::*;
 use crate::kinematics::design::{Design, Family, Legs};
 use crate::kinematics::geometry::{Pose, Rail, V2, angle_diff, cross, wrap_angle};
-use crate::kinematics::ik::Posture;
+use crate::kinematics::ik::{PIN, Posture};
 use crate::kinematics::legs::{PrrLeg, RprLeg, RrrLeg};
 use crate::kinematics::mode::WorkingMode;
 use rapier2d_f64::prelude::{
@@ -512,6 +512,18 @@ impl Joints<'_> {
     }
 }
 
+/// What the family refuses of the settings: kinematic actuators on a 3-RPR.
+pub(crate) fn check_family(design: &Design, settings: &SimSettings) -> Result<(), SimError> {
+    if settings.actuation == Actuation::Kinematic && design.family() == Family::Rpr {
+        return Err(bad(
+            "actuation",
+            "kinematic for a 3-RPR",
+            "spring (a 3-RPR's actuated bodies turn with the legs, so they cannot follow a prescribed path on their own)",
+        ));
+    }
+    Ok(())
+}
+
 impl Mechanism {
     /// Builds the mechanism at `pose` in working mode `mode`, at rest, with
     /// the actuator targets at the inverse-kinematics coordinates.
@@ -534,14 +546,8 @@ impl Mechanism {
         // `new` and `ProbeSettings::validate`) or the quasi-static k/omega²,
         // finite and > 0 for every k and omega in their ranges.
         debug_assert!(qs.is_none_or(|m| m.iter().all(|m| m.is_finite() && *m > 0.0)));
-        if settings.actuation == Actuation::Kinematic && design.family() == Family::Rpr {
-            return Err(bad(
-                "actuation",
-                "kinematic for a 3-RPR",
-                "spring (a 3-RPR's actuated bodies turn with the legs, so they cannot follow a prescribed path on their own)",
-            ));
-        }
-        let q = design.inverse(pose, mode)?;
+        check_family(design, settings)?;
+        let q = design.inverse_pinned(pose, mode, PIN * design.scale())?;
         Ok(Mechanism::from_posture(design, &q, settings, qs))
     }
 
@@ -648,13 +654,12 @@ impl Mechanism {
         self.steps as f64 * self.settings.dt
     }
 
-    /// The stiffness rapier is given for motor i at the motor target `t`
-    /// (rapier's coordinate): k_i, or for a half-angle motor `2·k_i/cos(t/2)`,
-    /// so that the torque `k'·(sin(t/2) - sin(a/2))` rapier applies is
-    /// `k_i·(t - a)` to second order in `t - a`.
-    fn motor_stiffness(&self, i: usize, t: f64) -> f64 {
+    /// The stiffness rapier is given for motor i: k_i, or `2·k_i` for a
+    /// half-angle motor, whose torque is then `2k_i·sin((t - a)/2)
+    /// = k_i·(t - a)·(1 - (t - a)²/24 + ...)` (see [`Mechanism::set_targets`]).
+    fn motor_stiffness(&self, i: usize) -> f64 {
         match self.actuators {
-            Actuators::Impulse { half_angle: true, .. } => 2.0 * self.settings.k[i] / (0.5 * t).cos(),
+            Actuators::Impulse { half_angle: true, .. } => 2.0 * self.settings.k[i],
             _ => self.settings.k[i],
         }
     }
@@ -668,13 +673,15 @@ impl Mechanism {
     /// cut) writes its spring as `k·(sin(t/2) - sin(a/2))`, a stiffness of
     /// `k·cos(t/2)/2` in the angle, while the same motor between two rigid
     /// bodies, or on a multibody joint, is linear in the angle. Such motors
-    /// get `2k/cos(t/2)` here (targets relative to the build, so t is small).
+    /// carry their target in the joint's ground frame instead (`local_frame1`
+    /// turned by t, rapier's target 0) and get the stiffness 2k: the torque
+    /// is `2k·sin((t - a)/2)`, a spring k to second order in t - a, at any t.
+    /// (The implicit damping rapier adds, dt times the stiffness, is then
+    /// 2k·dt rather than k·dt.)
     ///
     /// A 3-RRR's targets are angles in (-pi, pi]; the motor coordinate is
     /// the rotation since the build, unwrapped from one call to the next,
-    /// so a proximal link may cross ±pi (a platform-rooted RRR's half-angle
-    /// motors still need it within ±pi of its build angle: beyond, cos(t/2)
-    /// changes sign).
+    /// so a proximal link may cross ±pi.
     pub fn set_targets(&mut self, q: [f64; 3], q_dot: [f64; 3]) {
         #[allow(clippy::needless_range_loop)] // i indexes four per-leg arrays
         for i in 0..3 {
@@ -687,11 +694,19 @@ impl Mechanism {
         self.target_vels = q_dot;
         let c = self.settings.c;
         match self.actuators {
-            Actuators::Impulse { handles, axis, .. } => {
+            Actuators::Impulse {
+                handles,
+                axis,
+                half_angle,
+            } => {
                 for i in 0..3 {
-                    let t = self.motor_targets[i];
-                    let k = self.motor_stiffness(i, t);
+                    let k = self.motor_stiffness(i);
+                    let mut t = self.motor_targets[i];
                     if let Some(j) = self.world.impulse_joints.get_mut(handles[i], true) {
+                        if half_angle {
+                            j.data.local_frame1 = GPose::from_parts(j.data.local_frame1.translation, Rotation::new(t));
+                            t = 0.0;
+                        }
                         j.data.set_motor(axis, t, q_dot[i], k, c[i]);
                     }
                 }
@@ -856,10 +871,7 @@ impl Mechanism {
     /// proximal length l1_i per rad of a 3-RRR): joint rates times this are
     /// the speeds of the actuated bodies' far ends.
     pub fn q_scale(&self) -> [f64; 3] {
-        std::array::from_fn(|i| match self.legs[i] {
-            LegGeom::Rrr(g) => g.l1,
-            _ => 1.0,
-        })
+        joint_scale(&self.design)
     }
 
     /// Actuator forces f_i (N, or N·m for a 3-RRR): the generalised force
@@ -892,9 +904,9 @@ impl Mechanism {
     }
 
     /// The motor law at the current state:
-    /// `k·(target - q) + c·(target_vel - qdot)` (N, or N·m), or for a half-angle motor (see
-    /// [`Mechanism::set_targets`]) `k'·(sin(t/2) - sin(a/2)) + c·(...)` in
-    /// rapier's coordinates. Equal to [`Mechanism::actuator_forces`] at
+    /// `k·(target - q) + c·(target_vel - qdot)` (N, or N·m), or for a
+    /// half-angle motor (see [`Mechanism::set_targets`])
+    /// `2k·sin((target - q)/2) + c·(target_vel - qdot)`. Equal to [`Mechanism::actuator_forces`] at
     /// equilibrium.
     pub fn motor_law_forces(&self) -> [f64; 3] {
         let q = self.q();
@@ -904,9 +916,7 @@ impl Mechanism {
         std::array::from_fn(|i| {
             let damping = s.c[i] * (self.target_vels[i] - qd[i]);
             if half {
-                let t = self.motor_targets[i];
-                let a = t - angle_diff(self.targets[i], q[i]);
-                self.motor_stiffness(i, t) * ((0.5 * t).sin() - (0.5 * a).sin()) + damping
+                self.motor_stiffness(i) * (0.5 * angle_diff(self.targets[i], q[i])).sin() + damping
             } else {
                 let gap = match self.legs[i] {
                     LegGeom::Rrr(_) => angle_diff(self.targets[i], q[i]),

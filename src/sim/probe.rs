@@ -33,12 +33,12 @@
 //! `max_steps` reports `converged = false` with its last residual.
 
 use super::SimError;
-use super::model::{Actuation, MassModel, Mechanism, SimSettings, bad, count_in, in_range};
+use super::model::{Actuation, MassModel, Mechanism, SimSettings, bad, count_in, in_range, joint_scale};
 use crate::kinematics::conditioning::kappa;
 use crate::kinematics::design::Design;
 use crate::kinematics::error::number;
 use crate::kinematics::geometry::{Pose, normalised_norm};
-use crate::kinematics::ik::Posture;
+use crate::kinematics::ik::{PIN, Posture};
 use crate::kinematics::jacobian::{Jacobians, SINGULAR_KAPPA};
 use crate::kinematics::mode::WorkingMode;
 use crate::kinematics::statics::{Statics, actuator_forces, normalised_stiffness};
@@ -119,12 +119,15 @@ impl Default for ProbeSettings {
 }
 
 impl ProbeSettings {
-    /// The settings actually simulated (masses resolved).
-    pub fn resolved(&self) -> SimSettings {
+    /// The settings actually simulated on `design` (masses resolved; the
+    /// light bodies are `light_ratio` times the mean actuated mass in kg,
+    /// a 3-RRR's generalised inertias k_i/omega² divided by l1_i²).
+    pub fn resolved(&self, design: &Design) -> SimSettings {
         let mut s = self.sim;
         if let ProbeMasses::QuasiStatic { omega, light_ratio } = self.masses {
             let w2 = omega * omega;
-            let mean = s.k.iter().sum::<f64>() / 3.0 / w2;
+            let l = joint_scale(design);
+            let mean = (0..3).map(|i| s.k[i] / (l[i] * l[i])).sum::<f64>() / 3.0 / w2;
             let light = light_ratio * mean;
             s.masses = MassModel {
                 slider_mass: mean,
@@ -381,10 +384,13 @@ struct Settled {
     diverged: Option<&'static str>,
 }
 
+/// The platform twist `(xdot, ydot, L·thetadot)` and the joint rates as
+/// speeds (a 3-RRR's angular rates times l1_i), all in m/s.
 fn state_rates(m: &Mechanism, char_len: f64) -> [f64; 6] {
     let t = m.twist();
     let r = m.q_dot();
-    [t[0], t[1], char_len * t[2], r[0], r[1], r[2]]
+    let l = m.q_scale();
+    [t[0], t[1], char_len * t[2], r[0] * l[0], r[1] * l[1], r[2] * l[2]]
 }
 
 /// Steps `m` until the equilibrium criterion holds (see the module docs).
@@ -505,7 +511,9 @@ fn probe_inner(design: &Design, pose: Pose, mode: WorkingMode, ps: &ProbeSetting
     if let Err(e) = ps.validate() {
         return ProbeResult::flagged(pose, mode, ProbeStatus::InvalidSettings, e.to_string());
     }
-    let q = match design.inverse(pose, mode) {
+    // Pinned as the maps pin: a map's maximiser may sit on a stroke end,
+    // a rounding error outside (the simulator has no stroke limits).
+    let q = match design.inverse_pinned(pose, mode, PIN * design.scale()) {
         Ok(q) => q,
         Err(e) => return ProbeResult::flagged(pose, mode, ProbeStatus::Unreachable, format!("pose unreachable: {e}")),
     };
@@ -544,7 +552,7 @@ fn settle_all(
     loads: [f64; 3],
     rho_steps: [f64; 3],
 ) -> Result<Vec<Settled>, SimError> {
-    let sim = ps.resolved();
+    let sim = ps.resolved(design);
     let qs = ps.per_slider_masses();
     let build = || -> Result<Mechanism, SimError> { Mechanism::with_masses(design, pose, mode, &sim, qs) };
 

@@ -308,3 +308,14 @@ impl SimSettings {
         self.dt / self.substeps as f64
     }
 }
+
+/// A length per unit of each actuated coordinate: 1 (m per m) for a 3-PRR
+/// or 3-RPR, the proximal length l1_i (m per rad) for a 3-RRR. Joint rates
+/// times it are speeds (m/s); generalised inertias over its square are
+/// masses (kg).
+pub fn joint_scale(design: &Design) -> [f64; 3] {
+    match design.legs() {
+        Legs::Rrr(l) => l.map(|g| g.l1),
+        _ => [1.0; 3],
+    }
+}

@@ -418,6 +418,7 @@ pub fn preflight(
     path: &Path,
     settings: &TrajectorySettings,
 ) -> Result<u64, SimError> {
+    super::model::check_family(design, &settings.sim)?;
     Ok(prepare(design, mode, path, settings)?.n_steps)
 }
 
@@ -496,6 +497,16 @@ fn prepare<'a>(
     Ok(plan)
 }
 
+/// Why a drive stopped at step `step` (time `t`): a non-finite state, or a
+/// constraint violation `viol` beyond `limit` (m).
+pub(super) fn divergence(t: f64, step: u64, bad_state: bool, viol: f64, limit: f64) -> String {
+    if bad_state {
+        format!("diverged at t = {t:.6} s (step {step}): the state became non-finite")
+    } else {
+        format!("diverged at t = {t:.6} s (step {step}): constraint violation {viol:.3e} m exceeds {limit:.3e} m")
+    }
+}
+
 /// Drives the mechanism of `design`, assembled in `mode` at the start of
 /// `path`, along the path (see the module docs).
 ///
@@ -553,14 +564,7 @@ pub fn drive(
         }
         if stop {
             status = TrajectoryStatus::Diverged;
-            message = Some(if bad_state {
-                format!("diverged at t = {t:.6} s (step {}): the state became non-finite", k + 1)
-            } else {
-                format!(
-                    "diverged at t = {t:.6} s (step {}): constraint violation {viol:.3e} m exceeds {limit:.3e} m",
-                    k + 1
-                )
-            });
+            message = Some(divergence(t, k + 1, bad_state, viol, limit));
             break;
         }
     }

@@ -11,13 +11,18 @@
 use super::figures::{md_images, written};
 use super::{Agreement, Common, Ctx, RunsOn, Shared, Spec, StudyError, StudyOutput, files};
 use crate::analysis::assembly::{Cusp, cusps, retime, singular_curve, track};
-use crate::app::keys::{Fixed, KeyError, Stiffness, check_joints, check_list, sim_key};
+use crate::app::keys::{ANGLE_LIMIT, COORDINATE_LIMIT, Fixed, KeyError, Stiffness, check_joints, check_list};
 use crate::app::output::{Csv, num, write_json_sorted};
 use crate::kinematics::design::Design;
 use crate::kinematics::geometry::{Pose, angle_diff, normalised_norm};
 use crate::kinematics::mode::WorkingMode;
 use crate::plot::{self, Series};
-use crate::sim::{JointDrive, JointDriveSettings, SimSettings, TrajectoryStatus, drive_joints};
+use crate::sim::{
+    JointDrive, JointDriveSettings, MAX_ROWS, MAX_SIM_WORK, SimError, SimSettings, TrajectoryStatus, drive_joints,
+};
+
+/// The most loops one study drives.
+const MAX_LOOPS: usize = 20;
 use serde::{Deserialize, Serialize};
 
 /// One joint-space loop: a circle in (q_2, q_3), q_1 fixed, through the
@@ -103,38 +108,84 @@ impl Spec for AssemblyModeChange {
 
     fn validate(&self, _: &Common, design: &Design) -> Result<(), KeyError> {
         check_joints("start", None, &self.start, design.family())?;
-        if !(self.start_theta.is_finite() && self.start_theta.abs() <= 1e3) {
+        if !(self.start_theta.is_finite() && self.start_theta.abs() <= ANGLE_LIMIT) {
             return Err(KeyError::new(
                 "start_theta",
-                format!("{} (expected a finite angle in rad)", self.start_theta),
+                format!("{} (expected an angle within ±{ANGLE_LIMIT:e} rad)", self.start_theta),
             ));
         }
         check_list("loops", self.loops.len(), "{ centre = [q_2, q_3] }")?;
+        if self.loops.len() > MAX_LOOPS {
+            return Err(KeyError::new(
+                "loops",
+                format!("{} loops (expected at most {MAX_LOOPS})", self.loops.len()),
+            ));
+        }
         for (i, l) in self.loops.iter().enumerate() {
             let c = l.centre.0;
             let r = (self.start[1] - c[0]).hypot(self.start[2] - c[1]);
-            if !(c.iter().all(|v| v.is_finite()) && r > 1e-9 * design.scale()) {
+            let inside = c.iter().all(|v| v.is_finite() && v.abs() <= COORDINATE_LIMIT) && r <= COORDINATE_LIMIT;
+            if !(inside && r > 1e-9 * design.scale()) {
                 return Err(KeyError::new(
                     "loops",
                     format!(
-                        "loop {}: centre {c:?} (expected a finite centre away from the start's (q_2, q_3), which the circle goes through)",
+                        "loop {}: centre {c:?} (expected a centre within ±{COORDINATE_LIMIT:e} m, away from the start's (q_2, q_3), which the circle goes through)",
                         i + 1
                     ),
                 ));
+            }
+            // The circle must stay inside the strokes (the simulator has no
+            // stroke limits, the analysis does).
+            let path = self.circle(i);
+            for k in 0..720 {
+                let q = path(k as f64 / 720.0);
+                for (leg, &qj) in q.iter().enumerate() {
+                    if let Err(e) = design.check_stroke(leg, qj) {
+                        return Err(KeyError::new(
+                            "loops",
+                            format!(
+                                "loop {}: leaves a stroke ({e}; expected a circle inside every leg's stroke)",
+                                i + 1
+                            ),
+                        ));
+                    }
+                }
             }
         }
         if let Some(k) = self.k {
             k.check()?;
         }
         for (key, n, lo, hi) in [
-            ("track_steps", self.track_steps(), 100, 1_000_000),
-            ("cusp_grid", self.cusp_grid(), 16, 4000),
+            ("track_steps", self.track_steps(), 100, 100_000),
+            ("cusp_grid", self.cusp_grid(), 16, 1000),
         ] {
             if !(lo..=hi).contains(&n) {
                 return Err(KeyError::new(key, format!("{n} (expected {lo}..{hi})")));
             }
         }
-        self.settings().validate().map_err(sim_key)?;
+        let s = self.settings();
+        // The keys of this study are the settings' names; none sits in a
+        // `sim` table here.
+        s.validate().map_err(|e| match e {
+            SimError::BadSettings { field, value, expected } => {
+                KeyError::new(field, format!("{value} (expected {expected})"))
+            }
+            other => KeyError::new("k", other.to_string()),
+        })?;
+        // The whole study's solver work and rows, not one loop's.
+        let steps = s.steps() * self.loops.len() as u64;
+        let work = steps as f64 * s.sim.work_per_step();
+        if work > MAX_SIM_WORK || steps / s.record_every as u64 > MAX_ROWS {
+            return Err(KeyError::new(
+                "duration",
+                format!(
+                    "{} loops of {} steps, {work:.2e} solver units and {} rows (expected at most {MAX_SIM_WORK:e} units, about an hour of one core, and {MAX_ROWS} rows: shorten duration or hold, raise dt, or drive fewer loops)",
+                    self.loops.len(),
+                    s.steps(),
+                    steps / s.record_every as u64
+                ),
+            ));
+        }
         match design.direct(self.start.0) {
             Ok(s) if !s.is_empty() => Ok(()),
             Ok(_) => Err(KeyError::new(
@@ -292,12 +343,27 @@ fn run(ctx: &Ctx, name: &str, s: &AssemblyModeChange) -> Result<StudyOutput, Stu
             csv.row(&cells);
         }
         let end = nearest(run.end);
-        let matched = end.filter(|(_, d)| *d < 1e-3 * design.scale());
-        if run.status == TrajectoryStatus::Completed && matched.is_none() {
+        let completed = run.status == TrajectoryStatus::Completed;
+        // A diverged loop ends nowhere: no assembly mode is read off it.
+        let matched = end.filter(|(_, d)| completed && *d < 1e-3 * design.scale());
+        if !completed {
+            warnings.push(format!(
+                "loop {}: the simulation diverged ({}); no assembly mode is read from it",
+                i + 1,
+                run.message.clone().unwrap_or_default()
+            ));
+        } else if matched.is_none() {
             warnings.push(format!(
                 "loop {}: the simulated end pose is {:.3e} m from every assembly mode of the start (not settled?)",
                 i + 1,
                 end.map_or(f64::NAN, |e| e.1)
+            ));
+        }
+        if run.det_a_sign_flips > 0 {
+            warnings.push(format!(
+                "loop {}: det A at the simulated pose had the other sign at {} steps: the loop crossed a parallel singularity (or left the reach)",
+                i + 1,
+                run.det_a_sign_flips
             ));
         }
         let min_abs = run.det_a[1].abs().min(run.det_a[2].abs());
@@ -385,7 +451,7 @@ fn run(ctx: &Ctx, name: &str, s: &AssemblyModeChange) -> Result<StudyOutput, Stu
         cy.push(f64::NAN);
     }
     joint_series.push(Series {
-        name: "det A = 0".into(),
+        name: "det A = 0 (every assembly mode)".into(),
         x: cx,
         y: cy,
     });
@@ -419,7 +485,13 @@ fn run(ctx: &Ctx, name: &str, s: &AssemblyModeChange) -> Result<StudyOutput, Stu
         ),
         ctx.dir,
     )?);
-    let mut platform_series = Vec::new();
+    // The start first, so that loop i has the same colour in both figures
+    // (there the singular curve comes first).
+    let mut platform_series = vec![Series {
+        name: "start".into(),
+        x: vec![start.x],
+        y: vec![start.y],
+    }];
     for (i, run) in runs.iter().enumerate() {
         platform_series.push(Series {
             name: format!("loop {}", i + 1),
@@ -427,10 +499,11 @@ fn run(ctx: &Ctx, name: &str, s: &AssemblyModeChange) -> Result<StudyOutput, Stu
             y: run.rows.iter().map(|r| r.pose.y).collect(),
         });
     }
+    // Each assembly mode a lone point (NaN gaps).
     platform_series.push(Series {
-        name: "assembly modes at start".into(),
-        x: sols.iter().map(|a| a.pose.x).collect(),
-        y: sols.iter().map(|a| a.pose.y).collect(),
+        name: "P of every assembly mode at the start's q".into(),
+        x: sols.iter().flat_map(|a| [a.pose.x, f64::NAN]).collect(),
+        y: sols.iter().flat_map(|a| [a.pose.y, f64::NAN]).collect(),
     });
     let title2 = format!("{name}: simulated platform path P(t)");
     files_out.extend(written(
@@ -446,17 +519,18 @@ fn run(ctx: &Ctx, name: &str, s: &AssemblyModeChange) -> Result<StudyOutput, Stu
     )?);
 
     let mut table = String::from(
-        "| loop | centre (q2, q3) | cusps inside | analytic end | simulated end | changed mode | det A range | sign flips | peak force (N) | joint error (m) | constraint (m) |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| loop | centre (q2, q3) | cusps inside | status | analytic end | simulated end | changed mode | det A range | sign flips | peak force (N) | joint error (m) | constraint (m) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut agreement = Vec::new();
     for (i, l) in loops.iter().enumerate() {
         let sol = |v: Option<usize>| v.map_or("—".to_string(), |k| format!("solution {k}"));
         table += &format!(
-            "| {} | ({}, {}) | {:?} | {} | {} | {} | [{:.3}, {:.3}] | {} | {:.3e} | {:.2e} | {:.2e} |\n",
+            "| {} | ({}, {}) | {:?} | {} | {} | {} | {} | [{:.3}, {:.3}] | {} | {:.3e} | {:.2e} | {:.2e} |\n",
             i + 1,
             num(l.centre[0]),
             num(l.centre[1]),
             l.encircles_cusps,
+            l.status,
             sol(l.analytic_end_solution),
             sol(l.end_solution),
             l.changed_assembly_mode
@@ -495,15 +569,21 @@ fn run(ctx: &Ctx, name: &str, s: &AssemblyModeChange) -> Result<StudyOutput, Stu
         .map(|c| format!("({:.5}, {:.5})", c.q[1], c.q[2]))
         .collect();
     let changed = loops.iter().filter(|l| l.changed_assembly_mode == Some(true)).count();
+    let diverged = runs.iter().filter(|r| r.status != TrajectoryStatus::Completed).count();
     let summary = format!(
-        "{} cusp(s) in the slice q1 = {}; {changed} of {} loops changed the assembly mode; det A sign flips {:?}",
+        "{} cusp(s) in the slice q1 = {}; {changed} of {} loops changed the assembly mode{}; det A sign flips {:?}",
         found.len(),
         num(start_q[0]),
         loops.len(),
+        if diverged > 0 {
+            format!(", {diverged} diverged")
+        } else {
+            String::new()
+        },
         loops.iter().map(|l| l.det_a_sign_flips).collect::<Vec<_>>()
     );
     let report = format!(
-        "## {name} (assembly_mode_change)\n\nThe 3-RPR driven by its joints alone around loops in the slice q1 = {} of joint space, from {:?} in assembly mode {} (pose ({:.6}, {:.6}, {:.6})), each loop timed by the motion the continuation predicts, {} s per loop at dt = {} s, k = {:?} N/m. Cusps of the singular curve in the slice: {}. The simulated end pose is matched to the direct-kinematics solutions of the start; det A is evaluated at the simulated pose after every step.\n\n{table}\n{}",
+        "## {name} (assembly_mode_change)\n\nThe 3-RPR driven by its joints alone around loops in the slice q1 = {} of joint space, from {:?} in assembly mode {} (pose ({:.6}, {:.6}, {:.6})), each loop timed by the motion the continuation predicts, {} s per loop at dt = {} s, k = {:?} N/m. Cusps of the singular curve in the slice: {}. The simulated end pose is matched to the direct-kinematics solutions of the start; det A is evaluated at the simulated pose after every step. The singular curve drawn in joint space is that of every assembly mode: a loop may cross branches that belong to other modes without meeting a singularity (the sign-flip column says whether the simulated one did).\n\n{table}\n{}",
         num(start_q[0]),
         start_q,
         start_idx + 1,

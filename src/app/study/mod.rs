@@ -96,8 +96,6 @@ impl Shared {
 pub enum RunsOn {
     /// Every family and geometry.
     Any,
-    /// A 3-PRR of any geometry.
-    Prr,
     /// The paper's symmetric 3-PRR (`[design]` with r, l and R).
     Paper,
     /// A symmetric design: the paper's, or a symmetric 3-RPR or 3-RRR
@@ -112,7 +110,6 @@ impl RunsOn {
     pub fn accepts(self, d: &Design) -> bool {
         match self {
             RunsOn::Any => true,
-            RunsOn::Prr => d.family() == Family::Prr,
             RunsOn::Rpr => d.family() == Family::Rpr,
             RunsOn::Paper => d.paper().is_some(),
             RunsOn::Symmetric => !matches!(d.origin(), crate::kinematics::design::Origin::Mechanism),
@@ -123,7 +120,6 @@ impl RunsOn {
     pub fn describe(self) -> &'static str {
         match self {
             RunsOn::Any => "any design",
-            RunsOn::Prr => "a 3-PRR (any geometry)",
             RunsOn::Rpr => "a 3-RPR (any geometry)",
             RunsOn::Paper => "the paper's symmetric 3-PRR ([design] with r, l and R or rail_offset)",
             RunsOn::Symmetric => "a symmetric [design] (the paper's 3-PRR, or family = \"RPR\" | \"RRR\")",

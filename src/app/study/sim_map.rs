@@ -47,7 +47,8 @@ impl Spec for SimMap {
 
     const RUNS_ON: RunsOn = RunsOn::Any;
 
-    fn validate(&self, common: &Common, _: &Design) -> Result<(), KeyError> {
+    fn validate(&self, common: &Common, design: &Design) -> Result<(), KeyError> {
+        super::check_family_modes(design, "mode", [self.mode.0])?;
         let n = common.map().resolution as f64;
         self.sim.check(self.k, n * n, "resolution")
     }

@@ -37,7 +37,8 @@ impl Spec for SimProbe {
     };
     const RUNS_ON: RunsOn = RunsOn::Any;
 
-    fn validate(&self, _: &Common, _: &Design) -> Result<(), KeyError> {
+    fn validate(&self, _: &Common, design: &Design) -> Result<(), KeyError> {
+        super::check_family_modes(design, "mode", [self.mode.0])?;
         check_poses(&self.poses)?;
         self.sim.check(self.k, self.poses.len() as f64, "poses")
     }

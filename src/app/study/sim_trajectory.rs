@@ -165,6 +165,7 @@ impl Spec for SimTrajectory {
     const RUNS_ON: RunsOn = RunsOn::Any;
 
     fn validate(&self, _: &Common, design: &Design) -> Result<(), KeyError> {
+        super::check_family_modes(design, "mode", [self.mode.0])?;
         if let Some(k) = self.k {
             k.check()?;
         }
@@ -517,11 +518,12 @@ fn figures(
                 y: traj.rows.iter().map(|r| r.forces[i]).collect(),
             })
             .collect();
+        let y_label = format!("actuator force ({})", ctx.design.family().force_unit());
         files.extend(written(
             plot::curves(
                 &series,
                 "t (s)",
-                "actuator force (N)",
+                &y_label,
                 &format!("Actuator forces, {mode}"),
                 &[],
                 &ctx.dir.join(format!("{name}_forces")),

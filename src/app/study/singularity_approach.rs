@@ -9,7 +9,7 @@ use crate::analysis::approach::{Approach, Target, approach, check_direction, che
 use crate::app::format::{Mode, ProbeSettingsDef, ProbeStatusDef, Ser, TargetDef, ser};
 use crate::app::keys::{Fixed, KeyError, OrientationRule, ProbeKeys, Stiffness, check_pose, numbers};
 use crate::app::output::{Csv, flag, num, write_json_sorted};
-use crate::kinematics::design::Design;
+use crate::kinematics::design::{Design, Family};
 use crate::kinematics::error::number;
 use crate::kinematics::geometry::{Pose, Rows, V2, from_rows};
 use crate::kinematics::mode::WorkingMode;
@@ -65,9 +65,10 @@ impl Spec for SingularityApproach {
         map: None,
         orientation: OrientationRule::None,
     };
-    const RUNS_ON: RunsOn = RunsOn::Prr;
+    const RUNS_ON: RunsOn = RunsOn::Any;
 
     fn validate(&self, _: &Common, design: &Design) -> Result<(), KeyError> {
+        super::check_family_modes(design, "mode", [self.mode.0])?;
         if let Some(p) = &self.start {
             check_pose("start", None, p)?;
         }
@@ -822,8 +823,16 @@ fn run(ctx: &Ctx, name: &str, s: &SingularityApproach) -> Result<StudyOutput, St
         },
     )?;
     let mut report = format!(
-        "## {name} (singularity_approach)\n\nFrom ({:.4}, {:.4}, {:.4}) in {mode}, k = {k:?} N/m, straight walks at fixed orientation towards a parallel singularity (det A = 0) and a serial singularity of leg {} (m_{} = 0), {} points per decade of kappa(Kbar) down to {:.0e}, each probed.\n\n",
-        start.x, start.y, start.theta, s.leg, s.leg, s.per_decade, s.kappa_min
+        "## {name} (singularity_approach)\n\nFrom ({:.4}, {:.4}, {:.4}) in {mode}, k = {k:?} {}, straight walks at fixed orientation towards a parallel singularity (det A = 0) and a serial singularity of leg {} ({}_{} = 0), {} points per decade of kappa(Kbar) down to {:.0e}, each probed.\n\n",
+        start.x,
+        start.y,
+        start.theta,
+        ctx.design.family().stiffness_unit(),
+        s.leg,
+        if ctx.design.family() == Family::Prr { "m" } else { "b" },
+        s.leg,
+        s.per_decade,
+        s.kappa_min
     );
     for (n, e) in &failed {
         report += &format!("**The {n} walk could not be built:** {e}.\n\n");
