@@ -99,9 +99,9 @@ pub struct Mechanism {
     first_anchor_mid: [V2; 3],
     /// Build-time directions of the RPR legs (unit, in the cylinder's frame).
     axis0: [V2; 3],
-    /// The actuated coordinates at the build.
-    q_build: [f64; 3],
-    /// Offset of the motor coordinate: rapier's coordinate is `q - q0`.
+    /// Offset of the motor coordinate: rapier's coordinate is `q - q0`
+    /// (the build coordinates for a 3-RRR and for multibody motors, 0 for
+    /// the PRR's and RPR's impulse motors, whose frames read q itself).
     q0: [f64; 3],
     targets: [f64; 3],
     /// The targets in rapier's motor coordinate, `targets - q0`; for a
@@ -299,7 +299,7 @@ impl Joints<'_> {
 
     /// J1 of a RRR: motorised revolute at A_i (ground→proximal); its
     /// coordinate is the proximal's rotation since the build, so the
-    /// target is `q - q_build` (0 at the build).
+    /// target is `q - q0` (0 at the build).
     fn rrr_base(&self, i: usize) -> GenericJoint {
         RevoluteJointBuilder::new()
             .local_anchor1(to_glam(self.q.a[i]))
@@ -614,7 +614,6 @@ impl Mechanism {
                 Family::Rpr => q.l,
                 _ => [V2::zeros(); 3],
             },
-            q_build: q.q,
             q0,
             targets: q.q,
             motor_targets: std::array::from_fn(|i| q.q[i] - q0[i]),
@@ -732,7 +731,7 @@ impl Mechanism {
                             }
                         }
                         LegGeom::Rrr(_) => {
-                            let turn = Rotation::new(qi - self.q_build[i]);
+                            let turn = Rotation::new(qi - self.q0[i]);
                             if let Some(b) = self.world.bodies.get_mut(self.first[i]) {
                                 b.set_next_kinematic_rotation(turn);
                             }
@@ -817,17 +816,6 @@ impl Mechanism {
         [v.x, v.y, b.angvel()]
     }
 
-    /// The base-side points A_i (m): the sliders of a 3-PRR, the base
-    /// pivots of a 3-RPR or 3-RRR (as the simulated first bodies hold them).
-    pub fn base_points(&self) -> [V2; 3] {
-        std::array::from_fn(|i| self.body_point(self.first[i], V2::zeros()))
-    }
-
-    /// The elbows C_i of a 3-RRR on its proximal links (m); A_i otherwise.
-    pub fn elbow_points(&self) -> [V2; 3] {
-        std::array::from_fn(|i| self.body_point(self.first[i], self.first_anchor_mid[i]))
-    }
-
     /// Platform points B_i (m).
     pub fn platform_points(&self) -> [V2; 3] {
         std::array::from_fn(|i| self.body_point(self.platform, self.platform_anchor[i]))
@@ -849,7 +837,7 @@ impl Mechanism {
             }
             LegGeom::Rrr(_) => {
                 let turn = self.world.bodies[self.first[i]].rotation().angle();
-                wrap_angle(self.q_build[i] + turn)
+                wrap_angle(self.q0[i] + turn)
             }
         })
     }
