@@ -44,7 +44,7 @@ fn well_conditioned() -> Vec<(&'static str, Design, Pose, WorkingMode)> {
         ("RPR kappa 0.1", rpr(), Pose::new(-1.05, 1.1, -0.6), wm(1)),
         ("RPR (-0.4, -0.4, 0)", rpr(), Pose::new(-0.4, -0.4, 0.0), wm(1)),
         ("RRR best", rrr(), Pose::new(-0.1, -0.05, -1.5), wm(1)),
-        ("RRR kappa 0.1 WM2", rrr(), Pose::new(0.2, 0.35, 0.6), wm(2)),
+        ("RRR kappa 0.1 WM2", rrr(), Pose::new(0.15, 0.35, 0.6), wm(2)),
         ("RRR (-0.4, -0.4, 0.2)", rrr(), Pose::new(-0.4, -0.4, 0.2), wm(1)),
     ]
 }
@@ -157,10 +157,7 @@ fn probes_meet_the_targets_in_every_family_at_kappa_at_least_0_1() {
     for (label, d, pose, mode) in well_conditioned() {
         let r = probe(&d, pose, mode, &ps);
         let kappa = r.kappa_k.unwrap();
-        assert!(
-            kappa >= 0.1 - 5e-5,
-            "{label}: kappa(Kbar) = {kappa} (not a >= 0.1 pose)"
-        );
+        assert!(kappa >= 0.1, "{label}: kappa(Kbar) = {kappa} (not a >= 0.1 pose)");
         assert_eq!(r.status, ProbeStatus::Converged, "{label}: {:?}", r.message);
         let (c, f, k) = (
             r.compliance_rel_err.unwrap(),
