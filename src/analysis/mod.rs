@@ -10,3 +10,4 @@ pub mod isotropy;
 pub mod loci;
 pub mod maps;
 pub mod optimize;
+pub mod pareto;
