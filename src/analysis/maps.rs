@@ -22,7 +22,7 @@
 //! bit for bit whatever the number of threads.
 
 use crate::analysis::grid::{Grid, KappaMap, Matrix};
-use crate::analysis::optimize::{Objective, brent_max_of};
+use crate::analysis::optimize::Brent;
 use crate::cpu::{Isa, multiversion};
 use crate::kinematics::design::Design;
 use crate::kinematics::error::DesignError;
@@ -86,33 +86,6 @@ fn better(cand: (f64, f64), best: (f64, f64)) -> bool {
     a < b - 1e-12 || ((a - b).abs() <= 1e-12 && cand.1 > best.1)
 }
 
-/// One matrix's kappa over the orientations at (x, y), the refinement's
-/// objective (a type, not a closure, so that it is compiled into the map
-/// rows' instruction-set versions: `crate::cpu`).
-struct KappaAt<'a> {
-    design: &'a Design,
-    mode: WorkingMode,
-    x: f64,
-    y: f64,
-    pin: f64,
-    m: Matrix,
-}
-
-impl Objective for KappaAt<'_> {
-    #[inline(always)]
-    fn at(&mut self, t: f64) -> f64 {
-        let pose = Pose::new(self.x, self.y, wrap_angle(t));
-        match self.design.jacobians_pinned(pose, self.mode, self.pin) {
-            Some(j) => match self.m {
-                Matrix::A => j.kappa_a(),
-                Matrix::B => j.kappa_b(),
-                Matrix::K => j.kappa_k(),
-            },
-            None => f64::NAN,
-        }
-    }
-}
-
 /// kappa* of all three matrices at (x, y) (m) in `mode`; None outside the
 /// workspace.
 pub fn kappa_star_at(design: &Design, mode: WorkingMode, x: f64, y: f64, search: &Search) -> Option<PointResult> {
@@ -135,8 +108,7 @@ pub fn kappa_star_at_for(
 
 multiversion!(fn point_on => point(design: &Design, mode: WorkingMode, x: f64, y: f64, search: &Search, which: [bool; 3]) -> Option<PointResult>);
 
-/// [`kappa_star_at_for`] with the scan evaluated P orientations per kernel
-/// call (`L = 2·P`).
+/// [`kappa_star_at_for`] through [`points`].
 #[inline(always)]
 fn point<const P: usize, const L: usize>(
     design: &Design,
@@ -146,49 +118,97 @@ fn point<const P: usize, const L: usize>(
     search: &Search,
     which: [bool; 3],
 ) -> Option<PointResult> {
-    let o = reach_at(design, mode, x, y)?;
+    points::<P, L>(design, mode, &[(x, y)], search, which)[0]
+}
+
+multiversion!(fn points_on => points(design: &Design, mode: WorkingMode, at: &[(f64, f64)], search: &Search, which: [bool; 3]) -> Vec<Option<PointResult>>);
+
+/// A sampled local maximum of one matrix at one point: the sample, and the
+/// Brent search that refines it (an index into that matrix's searches).
+struct Candidate {
+    point: usize,
+    slot: usize,
+    sample: (f64, f64),
+    search: Option<usize>,
+}
+
+/// [`kappa_star_at_for`] at every point of `at`, P orientations per kernel
+/// call: first every point's scan, then the refinements of all of them,
+/// one matrix at a time, their Brent searches in lock-step so that each
+/// kernel call evaluates P of them (`lock_step`), then each point's
+/// candidates in the order of the one-point algorithm. Each point's result
+/// is the same bits whatever the other points (lanes never mix).
+#[inline(always)]
+fn points<const P: usize, const L: usize>(
+    design: &Design,
+    mode: WorkingMode,
+    at: &[(f64, f64)],
+    search: &Search,
+    which: [bool; 3],
+) -> Vec<Option<PointResult>> {
     // Interval ends come from acos of a bound: pin a leg that overshoots
     // |h_i| = l by a rounding error (~eps·scale) at the limit.
     let pin = crate::kinematics::ik::PIN * design.scale();
-    let mut best = [(f64::NEG_INFINITY, f64::NAN); 3];
-    let mut integral = [0.0; 3];
     let n = search.samples.max(2);
     let mut ts = Vec::with_capacity(n + P);
     let mut vals: Vec<[f64; 3]> = Vec::with_capacity(n + P);
-    for iv in &o.intervals {
-        scan::<P, L>(design, mode, x, y, iv, n, pin, which, &mut ts, &mut vals);
-        let h = (iv.t1 - iv.t0) / n as f64;
+    let mut out: Vec<Option<PointResult>> = Vec::with_capacity(at.len());
+    let mut candidates: Vec<Candidate> = Vec::new();
+    let mut searches: [Vec<(usize, Brent)>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+    for (ip, &(x, y)) in at.iter().enumerate() {
+        let Some(o) = reach_at(design, mode, x, y) else {
+            out.push(None);
+            continue;
+        };
+        let mut integral = [f64::NAN; 3];
         for s in 0..3 {
-            if !which[s] {
-                continue;
+            if which[s] {
+                integral[s] = 0.0;
             }
-            // Trapezoid rule over the interval for the (x, y, theta) mean.
-            let sum: f64 = vals.iter().map(|v| v[s]).sum::<f64>() - 0.5 * (vals[0][s] + vals[n][s]);
-            integral[s] += sum * h;
-            refine(
-                design,
-                mode,
-                x,
-                y,
-                pin,
-                search,
-                Matrix::ALL[s],
-                &ts,
-                &vals,
-                &mut best[s],
-            );
+        }
+        for iv in &o.intervals {
+            scan::<P, L>(design, mode, x, y, iv, n, pin, which, &mut ts, &mut vals);
+            let h = (iv.t1 - iv.t0) / n as f64;
+            for s in 0..3 {
+                if !which[s] {
+                    continue;
+                }
+                // Trapezoid rule over the interval for the (x, y, theta) mean.
+                let sum: f64 = vals.iter().map(|v| v[s]).sum::<f64>() - 0.5 * (vals[0][s] + vals[n][s]);
+                integral[s] += sum * h;
+                candidates_of(ip, s, &ts, &vals, search.xtol, &mut candidates, &mut searches[s]);
+            }
+        }
+        out.push(Some(PointResult {
+            best: [(f64::NAN, f64::NAN); 3],
+            integral,
+            measure: o.measure,
+        }));
+    }
+    for (s, list) in searches.iter_mut().enumerate() {
+        lock_step::<P, L>(design, mode, pin, at, s, list);
+    }
+    let mut best = vec![[(f64::NEG_INFINITY, f64::NAN); 3]; at.len()];
+    for c in &candidates {
+        let b = &mut best[c.point][c.slot];
+        if better(c.sample, *b) {
+            *b = c.sample;
+        }
+        if let Some(k) = c.search {
+            let (t, v) = searches[c.slot][k].1.best();
+            if better((v, t), *b) {
+                *b = (v, t);
+            }
         }
     }
-    let mut out = PointResult {
-        best: [(f64::NAN, f64::NAN); 3],
-        integral: [f64::NAN; 3],
-        measure: o.measure,
-    };
-    for s in (0..3).filter(|&s| which[s]) {
-        out.best[s] = (best[s].0, wrap_angle(best[s].1));
-        out.integral[s] = integral[s];
+    for (r, b) in out.iter_mut().zip(&best) {
+        if let Some(r) = r {
+            for s in (0..3).filter(|&s| which[s]) {
+                r.best[s] = (b[s].0, wrap_angle(b[s].1));
+            }
+        }
     }
-    Some(out)
+    out
 }
 
 /// Samples the interval at n + 1 orientations (ends pinned), P per kernel
@@ -224,23 +244,20 @@ fn scan<const P: usize, const L: usize>(
     );
 }
 
-/// Refines the sampled local maxima of matrix `m` that could beat the best
-/// sample, updating `best`.
-#[allow(clippy::too_many_arguments)]
+/// The sampled local maxima of matrix slot `s` at point `ip` that could
+/// beat the best sample (within twice the largest sample-to-sample change
+/// of it): each a candidate, with a Brent search inside its bracketing
+/// cells where they have a width.
 #[inline(always)]
-fn refine(
-    design: &Design,
-    mode: WorkingMode,
-    x: f64,
-    y: f64,
-    pin: f64,
-    search: &Search,
-    m: Matrix,
+fn candidates_of(
+    ip: usize,
+    s: usize,
     ts: &[f64],
     vals: &[[f64; 3]],
-    best: &mut (f64, f64),
+    xtol: f64,
+    candidates: &mut Vec<Candidate>,
+    searches: &mut Vec<(usize, Brent)>,
 ) {
-    let s = m.slot();
     let n = ts.len() - 1;
     let v = |k: usize| vals[k][s];
     let top = (0..=n).map(v).fold(f64::NEG_INFINITY, f64::max);
@@ -257,26 +274,71 @@ fn refine(
             continue;
         }
         // The sample itself (exact at the pinned ends) is a candidate.
-        let cand = (vk, ts[k]);
-        if better(cand, *best) {
-            *best = cand;
-        }
         let lo = ts[k.saturating_sub(1)];
         let hi = ts[(k + 1).min(n)];
-        if hi > lo {
-            let objective = KappaAt {
-                design,
-                mode,
-                x,
-                y,
-                pin,
-                m,
-            };
-            let (t, k) = brent_max_of(objective, lo, hi, ts[k], vk, search.xtol);
-            if better((k, t), *best) {
-                *best = (k, t);
+        let search = (hi > lo).then(|| {
+            searches.push((ip, Brent::new(lo, hi, ts[k], vk, xtol)));
+            searches.len() - 1
+        });
+        candidates.push(Candidate {
+            point: ip,
+            slot: s,
+            sample: (vk, ts[k]),
+            search,
+        });
+    }
+}
+
+/// Runs the Brent searches of matrix slot `s` (each with its point's index
+/// into `at`) in lock-step to convergence: each round asks every search
+/// still running for its next orientation and evaluates them all in one
+/// batch, P per kernel call. Each search takes the steps it would take
+/// alone, to the bit: kappa from a lane of the batch kernel is the bits of
+/// the single-pose kappa (`Jacobians::kappas_many`), NaN where unreachable.
+#[inline(always)]
+fn lock_step<const P: usize, const L: usize>(
+    design: &Design,
+    mode: WorkingMode,
+    pin: f64,
+    at: &[(f64, f64)],
+    s: usize,
+    searches: &mut [(usize, Brent)],
+) {
+    let which = [s == 0, s == 1, s == 2];
+    let mut live: Vec<usize> = (0..searches.len()).collect();
+    let mut asked: Vec<usize> = Vec::with_capacity(live.len());
+    let mut poses: Vec<Pose> = Vec::with_capacity(live.len());
+    let mut values: Vec<f64> = Vec::with_capacity(live.len());
+    while !live.is_empty() {
+        asked.clear();
+        poses.clear();
+        for &k in &live {
+            let (ip, ref mut b) = searches[k];
+            if let Some(u) = b.next_point() {
+                let (x, y) = at[ip];
+                poses.push(Pose::new(x, y, wrap_angle(u)));
+                asked.push(k);
             }
         }
+        values.clear();
+        kappas_chunked::<P, L>(
+            design,
+            mode,
+            pin,
+            poses.len(),
+            |k| poses[k],
+            which,
+            |v| {
+                values.push(match v {
+                    Some(v) => v[s],
+                    None => f64::NAN,
+                })
+            },
+        );
+        for (&k, &f) in asked.iter().zip(&values) {
+            searches[k].1.tell(f);
+        }
+        std::mem::swap(&mut live, &mut asked);
     }
 }
 
@@ -330,16 +392,24 @@ pub fn kappa_star_maps_on(
     // Where the workspace is a polygon, the cells its boundary crosses are
     // evaluated again at the centroid of their part inside (the means'
     // quadrature: `MapSet::mean_kappa_star`).
+    // In batches, so that their refinements share kernel calls (each
+    // point's result is the same bits whatever the batch).
+    const BATCH: usize = 64;
     let edges = edge_cells(design, &grid).map(|parts| {
-        par.map(parts.len(), |k| {
-            let (cell, area, c) = parts[k];
-            let r = point_on(isa, design, mode, c.x, c.y, search, which);
-            EdgeCell {
-                cell,
-                area,
-                kappa: r.map_or([f64::NAN; 3], |r| r.best.map(|b| b.0)),
-            }
-        })
+        let batches = par.map(parts.len().div_ceil(BATCH), |b| {
+            let part = &parts[b * BATCH..((b + 1) * BATCH).min(parts.len())];
+            let at: Vec<(f64, f64)> = part.iter().map(|&(_, _, c)| (c.x, c.y)).collect();
+            let r = points_on(isa, design, mode, &at, search, which);
+            part.iter()
+                .zip(r)
+                .map(|(&(cell, area, _), r)| EdgeCell {
+                    cell,
+                    area,
+                    kappa: r.map_or([f64::NAN; 3], |r| r.best.map(|b| b.0)),
+                })
+                .collect::<Vec<_>>()
+        });
+        batches.into_iter().flatten().collect()
     });
     let mut set = MapSet::assemble(design, mode, grid, cells.into_iter().flatten().collect(), which);
     set.edges = edges;
@@ -430,12 +500,8 @@ fn row<const P: usize, const L: usize>(
     search: &Search,
     which: [bool; 3],
 ) -> Vec<Option<PointResult>> {
-    let mut out = Vec::with_capacity(grid.nx);
-    for i in 0..grid.nx {
-        let (x, y) = grid.centre(i, j);
-        out.push(point::<P, L>(design, mode, x, y, search, which));
-    }
-    out
+    let at: Vec<(f64, f64)> = (0..grid.nx).map(|i| grid.centre(i, j)).collect();
+    points::<P, L>(design, mode, &at, search, which)
 }
 
 /// The three kappa* maps of one mode with the (x, y, theta) integrals.

@@ -133,71 +133,146 @@ impl<F: FnMut(f64) -> f64> Objective for F {
     }
 }
 
-/// [`brent_max`] of an [`Objective`].
+/// [`brent_max`] of an [`Objective`]: [`Brent`] driven one evaluation at a
+/// time.
 #[inline(always)]
 pub fn brent_max_of(mut f: impl Objective, a: f64, b: f64, x0: f64, f0: f64, xtol: f64) -> (f64, f64) {
+    let mut search = Brent::new(a, b, x0, f0, xtol);
+    while let Some(u) = search.next_point() {
+        search.tell(f.at(u));
+    }
+    search.best()
+}
+
+/// Brent's maximisation ([`brent_max`]) as a state machine: it asks for
+/// the objective at one point ([`Brent::next_point`]) and is told the value
+/// ([`Brent::tell`]), so that many searches can run in lock-step, their
+/// points evaluated together by a wide kernel (`crate::analysis::maps`).
+/// Each search takes the same steps, to the bit, as when it runs alone.
+#[derive(Debug, Clone, Copy)]
+pub struct Brent {
+    a: f64,
+    b: f64,
+    x: f64,
+    w: f64,
+    v: f64,
+    // The objective is -f (Brent minimises).
+    fx: f64,
+    fw: f64,
+    fv: f64,
+    d: f64,
+    e: f64,
+    u: f64,
+    xtol: f64,
+    steps: u32,
+}
+
+impl Brent {
     const CGOLD: f64 = 0.381_966_011_250_105_1;
-    let (mut a, mut b) = (a.min(b), a.max(b));
-    // Minimise g = -f.
-    let (mut x, mut w, mut v) = (x0, x0, x0);
-    let (mut fx, mut fw, mut fv) = (-f0, -f0, -f0);
-    let (mut d, mut e) = (0.0f64, 0.0f64);
-    for _ in 0..200 {
+    const MAX_STEPS: u32 = 200;
+
+    /// A search for the maximum on `[a, b]` from `x0` inside, where the
+    /// objective is `f0`, to an interval width of about `xtol`.
+    #[inline(always)]
+    pub fn new(a: f64, b: f64, x0: f64, f0: f64, xtol: f64) -> Brent {
+        Brent {
+            a: a.min(b),
+            b: a.max(b),
+            x: x0,
+            w: x0,
+            v: x0,
+            fx: -f0,
+            fw: -f0,
+            fv: -f0,
+            d: 0.0,
+            e: 0.0,
+            u: f64::NAN,
+            xtol,
+            steps: 0,
+        }
+    }
+
+    /// The next point at which the objective is wanted, None once the
+    /// search has converged (or taken its 200 steps). After Some, call
+    /// [`Brent::tell`] with the objective there before asking again.
+    #[inline(always)]
+    pub fn next_point(&mut self) -> Option<f64> {
+        if self.steps >= Self::MAX_STEPS {
+            return None;
+        }
+        self.steps += 1;
+        let (a, b, x) = (self.a, self.b, self.x);
         let xm = 0.5 * (a + b);
-        let tol1 = xtol * 0.5 + 1e-15 * x.abs();
+        let tol1 = self.xtol * 0.5 + 1e-15 * x.abs();
         let tol2 = 2.0 * tol1;
         if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
-            break;
+            self.steps = Self::MAX_STEPS;
+            return None;
         }
         let mut golden = true;
-        if e.abs() > tol1 {
-            let r = (x - w) * (fx - fv);
-            let mut q = (x - v) * (fx - fw);
+        if self.e.abs() > tol1 {
+            let (w, v) = (self.w, self.v);
+            let r = (x - w) * (self.fx - self.fv);
+            let mut q = (x - v) * (self.fx - self.fw);
             let mut p = (x - v) * q - (x - w) * r;
             q = 2.0 * (q - r);
             if q > 0.0 {
                 p = -p;
             }
             q = q.abs();
-            let etemp = e;
-            e = d;
+            let etemp = self.e;
+            self.e = self.d;
             if p.abs() < (0.5 * q * etemp).abs() && p > q * (a - x) && p < q * (b - x) {
-                d = p / q;
-                let u = x + d;
+                self.d = p / q;
+                let u = x + self.d;
                 if u - a < tol2 || b - u < tol2 {
-                    d = tol1.copysign(xm - x);
+                    self.d = tol1.copysign(xm - x);
                 }
                 golden = false;
             }
         }
         if golden {
-            e = if x >= xm { a - x } else { b - x };
-            d = CGOLD * e;
+            self.e = if x >= xm { a - x } else { b - x };
+            self.d = Self::CGOLD * self.e;
         }
-        let u = if d.abs() >= tol1 { x + d } else { x + tol1.copysign(d) };
-        let fu = -f.at(u);
+        let d = self.d;
+        self.u = if d.abs() >= tol1 { x + d } else { x + tol1.copysign(d) };
+        Some(self.u)
+    }
+
+    /// The objective at the point [`Brent::next_point`] gave last (NaN
+    /// counts as the worst value).
+    #[inline(always)]
+    pub fn tell(&mut self, f: f64) {
+        let u = self.u;
+        let fu = -f;
         let fu = if fu.is_nan() { f64::INFINITY } else { fu };
-        if fu <= fx {
-            if u >= x {
-                a = x;
+        if fu <= self.fx {
+            if u >= self.x {
+                self.a = self.x;
             } else {
-                b = x;
+                self.b = self.x;
             }
-            (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
+            (self.v, self.fv, self.w, self.fw, self.x, self.fx) = (self.w, self.fw, self.x, self.fx, u, fu);
         } else {
-            if u < x {
-                a = u;
+            if u < self.x {
+                self.a = u;
             } else {
-                b = u;
+                self.b = u;
             }
-            if fu <= fw || w == x {
-                (v, fv, w, fw) = (w, fw, u, fu);
-            } else if fu <= fv || v == x || v == w {
-                (v, fv) = (u, fu);
+            if fu <= self.fw || self.w == self.x {
+                (self.v, self.fv, self.w, self.fw) = (self.w, self.fw, u, fu);
+            } else if fu <= self.fv || self.v == self.x || self.v == self.w {
+                (self.v, self.fv) = (u, fu);
             }
         }
     }
-    (x, -fx)
+
+    /// The best point evaluated and the objective there, `(x, f(x))`.
+    #[inline(always)]
+    pub fn best(&self) -> (f64, f64) {
+        (self.x, -self.fx)
+    }
 }
 
 #[cfg(test)]
