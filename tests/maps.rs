@@ -131,6 +131,70 @@ fn kappa_star_agrees_with_a_100k_brute_force_scan() {
     );
 }
 
+/// Whole maps, not sampled points: every cell of a 101² map at the default
+/// search against the same search at 400 samples per interval, and the
+/// worst cell against the brute force above. These are the three maps where
+/// a 48-sample scan with Brent's refinement of the sampled maxima fell
+/// furthest short (by 6.3e-4, 1.6e-4 and 1.0e-6; found by comparing 1.06
+/// million cells of ten designs): peaks between two samples on their
+/// flanks, near isotropy, which the probes of the cells near the top find
+/// (`docs/model.md`, "Search per point").
+#[test]
+fn no_cell_of_a_map_misses_a_peak_between_samples() {
+    let par = Parallelism::all_cores().unwrap();
+    let cases = [
+        ("l = 2.5, d = 0.75, Kbar", Design::new(1.0, 2.5, 0.75).unwrap(), 1, 2),
+        ("asymmetric PRR, Kbar", designs::asymmetric_prr(), 8, 2),
+        ("paper, B", Design::new(1.0, 2.0, 1.0).unwrap(), 1, 1),
+    ];
+    for (name, d, mode, s) in cases {
+        let mode = WorkingMode::new(mode).unwrap();
+        let [x0, x1, y0, y1] = default_box(&d);
+        let grid = Grid::new(x0, x1, y0, y1, 101, 101);
+        let which = std::array::from_fn(|m| m == s);
+        let dense = Search {
+            samples: 400,
+            ..Search::default()
+        };
+        let map = |search: &Search| {
+            kappa_star_maps_on(Isa::best(), &d, mode, grid, search, &par, &|_| {}, which)
+                .unwrap()
+                .maps[s]
+                .clone()
+        };
+        let (got, reference) = (map(&Search::default()), map(&dense));
+        let mut worst = (0.0, 0);
+        for c in 0..grid.len() {
+            let (a, b) = (got.kappa[c], reference.kappa[c]);
+            assert_eq!(
+                a.is_finite(),
+                b.is_finite(),
+                "{name}: cell {c} reachable in one map only"
+            );
+            if a.is_finite() && b - a > worst.0 {
+                worst = (b - a, c);
+            }
+        }
+        let (i, j) = (worst.1 % grid.nx, worst.1 / grid.nx);
+        let (x, y) = grid.centre(i, j);
+        let (_, polished) = brute(&d, mode, x, y)[s];
+        println!(
+            "{name}: worst cell {:.2e} below 400 samples, at ({x:.4}, {y:.4}); {:.2e} from the brute force",
+            worst.0,
+            got.kappa[worst.1] - polished
+        );
+        assert!(
+            worst.0 <= 1e-6,
+            "{name}: a cell {:.3e} below the denser search at ({x}, {y})",
+            worst.0
+        );
+        assert!(
+            (got.kappa[worst.1] - polished).abs() <= 1e-6,
+            "{name}: off the brute force at ({x}, {y})"
+        );
+    }
+}
+
 /// The same exactness for every family: asymmetric 3-PRR (with and
 /// without strokes, whose reach depends on the working mode), 3-RPR and
 /// 3-RRR, symmetric and not. 40 reachable points per design, random modes.

@@ -15,7 +15,18 @@
 //! 3. every sampled local maximum that could beat the best sample (it is
 //!    within twice the largest sample-to-sample change of it) is refined by
 //!    Brent's method inside its bracketing cells, which also handles kinked
-//!    maxima (where singular values cross) and the cusp next to an end.
+//!    maxima (where singular values cross) and the cusp next to an end;
+//! 4. the cells near the top are probed just inside both ends: a cell into
+//!    which kappa rises from both ends holds a maximum, and is searched by
+//!    Brent's method on its own if no bracket's search ended inside it. A
+//!    sampled scan cannot see such a peak: near isotropy, singular values
+//!    cross in kinks a few hundredths of a radian apart, and a peak can sit
+//!    between two samples on its flanks (`docs/model.md`, "Search per
+//!    point").
+//!
+//! The Brent searches of a grid row (steps 3 and 4) run in lock-step, one
+//! per lane of the batch kernel ([`Brent`]); each takes the steps it would
+//! take alone.
 //!
 //! Ties (within 1e-12) go to the smallest |theta|, then the larger theta.
 //! Rows of the grid are independent units of work: the result is the same
@@ -123,13 +134,25 @@ fn point<const P: usize, const L: usize>(
 
 multiversion!(fn points_on => points(design: &Design, mode: WorkingMode, at: &[(f64, f64)], search: &Search, which: [bool; 3]) -> Vec<Option<PointResult>>);
 
-/// A sampled local maximum of one matrix at one point: the sample, and the
-/// Brent search that refines it (an index into that matrix's searches).
+/// A candidate for the maximum of one matrix at one point: a sample, and
+/// the Brent search that refines it (an index into that matrix's
+/// searches); or a cell whose search waits on the search of a bracket
+/// around it (`Deferred`).
 struct Candidate {
     point: usize,
     slot: usize,
     sample: (f64, f64),
     search: Option<usize>,
+    deferred: Option<Deferred>,
+}
+
+/// A cell that holds a maximum inside a sampled maximum's bracket: searched
+/// on its own only if the bracket's search ends outside it (a second
+/// maximum beside the one the bracket's search found).
+#[derive(Clone, Copy)]
+struct Deferred {
+    cell: (f64, f64),
+    after: usize,
 }
 
 /// [`kappa_star_at_for`] at every point of `at`, P orientations per kernel
@@ -152,6 +175,7 @@ fn points<const P: usize, const L: usize>(
     let n = search.samples.max(2);
     let mut ts = Vec::with_capacity(n + P);
     let mut vals: Vec<[f64; 3]> = Vec::with_capacity(n + P);
+    let mut probe = Probes::default();
     let mut out: Vec<Option<PointResult>> = Vec::with_capacity(at.len());
     let mut candidates: Vec<Candidate> = Vec::new();
     let mut searches: [Vec<(usize, Brent)>; 3] = [Vec::new(), Vec::new(), Vec::new()];
@@ -176,7 +200,21 @@ fn points<const P: usize, const L: usize>(
                 // Trapezoid rule over the interval for the (x, y, theta) mean.
                 let sum: f64 = vals.iter().map(|v| v[s]).sum::<f64>() - 0.5 * (vals[0][s] + vals[n][s]);
                 integral[s] += sum * h;
-                candidates_of(ip, s, &ts, &vals, search.xtol, &mut candidates, &mut searches[s]);
+                let (cand, list) = (&mut candidates, &mut searches[s]);
+                candidates_of::<P, L>(
+                    design,
+                    mode,
+                    pin,
+                    (x, y),
+                    ip,
+                    s,
+                    &ts,
+                    &vals,
+                    search.xtol,
+                    &mut probe,
+                    cand,
+                    list,
+                );
             }
         }
         out.push(Some(PointResult {
@@ -188,8 +226,29 @@ fn points<const P: usize, const L: usize>(
     for (s, list) in searches.iter_mut().enumerate() {
         lock_step::<P, L>(design, mode, pin, at, s, list);
     }
+    // The deferred cells whose bracket's search ended outside them.
+    let firsts = [searches[0].len(), searches[1].len(), searches[2].len()];
+    for c in candidates.iter_mut() {
+        if let Some(d) = c.deferred {
+            let list = &mut searches[c.slot];
+            let (t, _) = list[d.after].1.best();
+            if !(t > d.cell.0 && t < d.cell.1) {
+                list.push((
+                    c.point,
+                    Brent::new(d.cell.0, d.cell.1, c.sample.1, c.sample.0, search.xtol),
+                ));
+                c.search = Some(list.len() - 1);
+            }
+        }
+    }
+    for (s, list) in searches.iter_mut().enumerate() {
+        lock_step::<P, L>(design, mode, pin, at, s, &mut list[firsts[s]..]);
+    }
     let mut best = vec![[(f64::NEG_INFINITY, f64::NAN); 3]; at.len()];
     for c in &candidates {
+        if c.deferred.is_some() && c.search.is_none() {
+            continue;
+        }
         let b = &mut best[c.point][c.slot];
         if better(c.sample, *b) {
             *b = c.sample;
@@ -210,6 +269,12 @@ fn points<const P: usize, const L: usize>(
     }
     out
 }
+
+/// How far inside a cell, as a fraction of its width, the probes look
+/// whether kappa rises into it from its ends: far enough that kappa's change
+/// there (~1e-6·h·|kappa'|) stands well above its rounding (~1e-15), near
+/// enough that almost never does an extremum lie between.
+const PROBE_STEP: f64 = 1e-6;
 
 /// Samples the interval at n + 1 orientations (ends pinned), P per kernel
 /// call; an unreachable sample (a rounding error past a pinned end) counts
@@ -244,48 +309,133 @@ fn scan<const P: usize, const L: usize>(
     );
 }
 
-/// The sampled local maxima of matrix slot `s` at point `ip` that could
-/// beat the best sample (within twice the largest sample-to-sample change
-/// of it): each a candidate, with a Brent search inside its bracketing
-/// cells where they have a width.
+/// Scratch space of [`candidates_of`]'s probes.
+#[derive(Default)]
+struct Probes {
+    cells: Vec<usize>,
+    brackets: Vec<Option<usize>>,
+    ts: Vec<f64>,
+    vals: Vec<f64>,
+}
+
+/// The candidates for the maximum of matrix slot `s` at point `ip` = (x,
+/// y) on one interval, from its scan (`ts`, `vals`: n + 1 samples).
+///
+/// The cells near the top, those whose better end lies within twice the
+/// largest change between neighbouring samples (over the cell and the one
+/// on each side) of the best sample, are probed just inside both ends
+/// (`PROBE_STEP`). A cell into which kappa rises from both ends holds a
+/// maximum inside: a Brent search in the cell, from its better end. This
+/// finds a peak that no sample shows (a kink where singular values cross,
+/// near isotropy, between two samples on its flanks), and two maxima on
+/// either side of a sample (found by comparing full maps with a scan eight
+/// times denser).
+///
+/// Each sampled local maximum within twice the largest sample-to-sample
+/// change of the best is a candidate itself (exact at a pinned end); when
+/// neither of its cells is such a cell, a Brent search across both cells
+/// (a maximum and a minimum in one cell leave no sign at its ends, and a
+/// pinned end's square-root cusp turns kappa just before the end).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn candidates_of(
+fn candidates_of<const P: usize, const L: usize>(
+    design: &Design,
+    mode: WorkingMode,
+    pin: f64,
+    (x, y): (f64, f64),
     ip: usize,
     s: usize,
     ts: &[f64],
     vals: &[[f64; 3]],
     xtol: f64,
+    probe: &mut Probes,
     candidates: &mut Vec<Candidate>,
     searches: &mut Vec<(usize, Brent)>,
 ) {
     let n = ts.len() - 1;
     let v = |k: usize| vals[k][s];
     let top = (0..=n).map(v).fold(f64::NEG_INFINITY, f64::max);
-    let step = (0..n).map(|k| (v(k + 1) - v(k)).abs()).fold(0.0, f64::max);
-    let margin = 2.0 * step + 1e-9;
-    for k in 0..=n {
-        let vk = v(k);
-        if vk < top - margin {
-            continue;
+    let change = |c: usize| (v(c + 1) - v(c)).abs();
+    let step = (0..n).map(change).fold(0.0, f64::max);
+    let floor = top - (2.0 * step + 1e-9);
+    // The cells near the top, probed at both ends.
+    probe.cells.clear();
+    probe.ts.clear();
+    probe.vals.clear();
+    for c in 0..n {
+        let local = change(c)
+            .max(if c > 0 { change(c - 1) } else { 0.0 })
+            .max(if c + 1 < n { change(c + 1) } else { 0.0 });
+        if v(c).max(v(c + 1)) + local + 1e-9 >= top {
+            let d = PROBE_STEP * (ts[c + 1] - ts[c]);
+            probe.cells.push(c);
+            probe.ts.push(ts[c] + d);
+            probe.ts.push(ts[c + 1] - d);
         }
-        let left_ok = k == 0 || vk >= v(k - 1);
-        let right_ok = k == n || vk >= v(k + 1);
-        if !(left_ok && right_ok) {
-            continue;
-        }
-        // The sample itself (exact at the pinned ends) is a candidate.
-        let lo = ts[k.saturating_sub(1)];
-        let hi = ts[(k + 1).min(n)];
-        let search = (hi > lo).then(|| {
-            searches.push((ip, Brent::new(lo, hi, ts[k], vk, xtol)));
+    }
+    let which = [s == 0, s == 1, s == 2];
+    let probe_ts = &probe.ts;
+    let probe_vals = &mut probe.vals;
+    kappas_chunked::<P, L>(
+        design,
+        mode,
+        pin,
+        probe_ts.len(),
+        |k| Pose::new(x, y, wrap_angle(probe_ts[k])),
+        which,
+        |r| {
+            probe_vals.push(match r {
+                Some(r) => r[s],
+                None => f64::NAN,
+            })
+        },
+    );
+    // Whether cell c holds a maximum inside (kappa rises into it from both
+    // ends); false for a cell not probed.
+    let holds = |c: usize| match probe.cells.binary_search(&c) {
+        Ok(q) => probe.vals[2 * q] > v(c) && probe.vals[2 * q + 1] > v(c + 1),
+        Err(_) => false,
+    };
+    let mut push = |sample: (f64, f64), cell: Option<(f64, f64)>, deferred: Option<Deferred>| {
+        let search = cell.filter(|(lo, hi)| hi > lo).map(|(lo, hi)| {
+            searches.push((ip, Brent::new(lo, hi, sample.1, sample.0, xtol)));
             searches.len() - 1
         });
         candidates.push(Candidate {
             point: ip,
             slot: s,
-            sample: (vk, ts[k]),
+            sample,
             search,
+            deferred,
         });
+        search
+    };
+    let local_max = |k: usize| v(k) >= floor && (k == 0 || v(k) >= v(k - 1)) && (k == n || v(k) >= v(k + 1));
+    probe.brackets.clear();
+    for k in 0..=n {
+        let search = if local_max(k) {
+            let bracket = (ts[k.saturating_sub(1)], ts[(k + 1).min(n)]);
+            push((v(k), ts[k]), Some(bracket), None)
+        } else {
+            None
+        };
+        probe.brackets.push(search);
+    }
+    for c in 0..n {
+        if !holds(c) {
+            continue;
+        }
+        let start = if v(c + 1) > v(c) { c + 1 } else { c };
+        let sample = (v(start), ts[start]);
+        let cell = (ts[c], ts[c + 1]);
+        match probe.brackets[c].or(probe.brackets[c + 1]) {
+            Some(after) => {
+                push(sample, None, Some(Deferred { cell, after }));
+            }
+            None => {
+                push(sample, Some(cell), None);
+            }
+        }
     }
 }
 
