@@ -163,7 +163,8 @@ fn no_cell_of_a_map_misses_a_peak_between_samples() {
                 .clone()
         };
         let (got, reference) = (map(&Search::default()), map(&dense));
-        let mut worst = (0.0, 0);
+        // The cell furthest below the reference (or least above it).
+        let mut worst = (f64::NEG_INFINITY, usize::MAX);
         for c in 0..grid.len() {
             let (a, b) = (got.kappa[c], reference.kappa[c]);
             assert_eq!(
@@ -175,6 +176,7 @@ fn no_cell_of_a_map_misses_a_peak_between_samples() {
                 worst = (b - a, c);
             }
         }
+        assert!(worst.1 < grid.len(), "{name}: nothing reachable");
         let (i, j) = (worst.1 % grid.nx, worst.1 / grid.nx);
         let (x, y) = grid.centre(i, j);
         let (_, polished) = brute(&d, mode, x, y)[s];

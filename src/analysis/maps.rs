@@ -83,6 +83,12 @@ pub struct PointResult {
 /// Tie margin between candidate optima.
 const TIE: f64 = 1e-12;
 
+/// Tie margin between the |theta| of tied optima: ten times Brent's
+/// default tolerance (`Search::default`), so that two searches converging
+/// on mirror peaks (±theta*, |theta| equal to within their tolerance) tie
+/// and the positive angle wins, whatever order they come in.
+const ANGLE_TIE: f64 = 1e-9;
+
 fn better(cand: (f64, f64), best: (f64, f64)) -> bool {
     if cand.0.is_nan() {
         return false;
@@ -94,7 +100,7 @@ fn better(cand: (f64, f64), best: (f64, f64)) -> bool {
         return false;
     }
     let (a, b) = (cand.1.abs(), best.1.abs());
-    a < b - 1e-12 || ((a - b).abs() <= 1e-12 && cand.1 > best.1)
+    a < b - ANGLE_TIE || ((a - b).abs() <= ANGLE_TIE && cand.1 > best.1)
 }
 
 /// kappa* of all three matrices at (x, y) (m) in `mode`; None outside the
@@ -321,21 +327,22 @@ struct Probes {
 /// The candidates for the maximum of matrix slot `s` at point `ip` = (x,
 /// y) on one interval, from its scan (`ts`, `vals`: n + 1 samples).
 ///
-/// The cells near the top, those whose better end lies within twice the
-/// largest change between neighbouring samples (over the cell and the one
-/// on each side) of the best sample, are probed just inside both ends
-/// (`PROBE_STEP`). A cell into which kappa rises from both ends holds a
-/// maximum inside: a Brent search in the cell, from its better end. This
-/// finds a peak that no sample shows (a kink where singular values cross,
-/// near isotropy, between two samples on its flanks), and two maxima on
-/// either side of a sample (found by comparing full maps with a scan eight
-/// times denser).
-///
 /// Each sampled local maximum within twice the largest sample-to-sample
-/// change of the best is a candidate itself (exact at a pinned end); when
-/// neither of its cells is such a cell, a Brent search across both cells
-/// (a maximum and a minimum in one cell leave no sign at its ends, and a
-/// pinned end's square-root cusp turns kappa just before the end).
+/// change of the best is a candidate itself (exact at a pinned end), with a
+/// Brent search across its two cells: as before the probes.
+///
+/// The cells near the top, those whose better end lies within the largest
+/// change between neighbouring samples (over the cell and the one on each
+/// side) of the best sample, are probed just inside both ends
+/// (`PROBE_STEP`). A cell into which kappa rises from both ends holds a
+/// maximum inside: a Brent search in the cell, from its better end; when
+/// the cell lies in a sampled maximum's bracket, that search is deferred
+/// and run only if the bracket's search ended outside the cell. This finds
+/// a peak that no sample shows (a kink where singular values cross, near
+/// isotropy, between two samples on its flanks), and a second maximum
+/// beside the one a bracket's search found (both found by comparing full
+/// maps with a scan eight times denser). A maximum and a minimum in one
+/// cell leave no sign at its ends; those the probes cannot find.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn candidates_of<const P: usize, const L: usize>(
