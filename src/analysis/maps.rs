@@ -55,10 +55,13 @@ pub struct Search {
 
 impl Default for Search {
     fn default() -> Self {
-        // Measured against a 100 000-orientation reference: 48 samples keep
-        // every local maximum's basin resolved on the paper's designs
-        // (tests/maps.rs); Brent to 1e-10 rad leaves < 1e-9 in kappa even at
-        // a kink.
+        // 48 samples with the probes of the cells near the top: every cell of
+        // ten designs' 101² maps but one within 1e-6 of the same search at
+        // 400 samples, and 160 random points within 1e-6 of a 100 000-
+        // orientation brute force (tests/maps.rs; docs/model.md, "Search per
+        // point"). More samples alone do not do it: without the probes, 96
+        // still missed by 3.8e-5. Brent to 1e-10 rad leaves < 1e-9 in kappa
+        // even at a kink.
         Search {
             samples: 48,
             xtol: 1e-10,
