@@ -290,6 +290,13 @@ fn parse_tables(path: &Path, text: &str) -> Result<Tables, ScenarioError> {
                 .parse(toml::Spanned::new(span, t), &designs)
                 .map_err(|e| match e {
                     TableError::Toml(e) => err(e),
+                    TableError::Unknown { key: k, message, span } => {
+                        let mut out = ScenarioError::new(path, key(&k), message);
+                        if let Some(s) = span {
+                            out.locate(text, s.start);
+                        }
+                        out
+                    }
                     TableError::Key { error, span } => {
                         let mut out = ScenarioError::new(path, key(error.key), error.message);
                         if let Some(s) = span {
@@ -447,6 +454,22 @@ mod tests {
         ))
         .unwrap_err();
         assert!(e.message.contains("resolutoin"), "{e}");
+        // Every key the kind takes, the shared ones too, and the nearest.
+        let e = parse(&format!(
+            "{DESIGN}[[study]]\nname = \"a\"\nkind = \"kappa_map\"\nmatrix = \"K\"\nmode = 1\nresolutoin = 21\n"
+        ))
+        .unwrap_err();
+        assert!(e.message.contains("did you mean `resolution`?"), "{e}");
+        assert!(e.message.contains("takes name, kind, design, R_is, resolution"), "{e}");
+        assert!(e.message.contains("matrix, mode"), "{e}");
+        assert_eq!(e.key.as_deref(), Some("study[1].resolutoin"), "{e}");
+        assert_eq!(e.location.map(|l| l.0), Some(10), "{e}");
+        // Nothing near: no guess.
+        let e = parse(&format!(
+            "{DESIGN}[[study]]\nname = \"a\"\nkind = \"kappa_map\"\nmatrix = \"K\"\nmode = 1\nzzzzzz = 21\n"
+        ))
+        .unwrap_err();
+        assert!(!e.message.contains("did you mean"), "{e}");
     }
 
     #[test]

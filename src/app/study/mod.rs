@@ -302,6 +302,84 @@ pub enum TableError {
         /// Where its value is.
         span: Option<std::ops::Range<usize>>,
     },
+    /// A key the kind does not take (`unknown_key`).
+    Unknown {
+        /// The key, as written.
+        key: String,
+        /// What is wrong and what the kind takes.
+        message: String,
+        /// Where it is.
+        span: Option<std::ops::Range<usize>>,
+    },
+}
+
+/// serde's refusal of a key the kind's own table does not have lists only
+/// the kind's own keys ("unknown field `resolutoin`, expected `matrix` or
+/// `mode`"): completed with every key the kind takes, the shared ones too,
+/// and the one nearest to what was written. `top` is the study table's own
+/// keys: an unknown key of a table inside it keeps serde's message.
+fn unknown_key<S: Spec>(e: toml::de::Error, top: &[String]) -> TableError {
+    let parsed = e
+        .message()
+        .strip_prefix("unknown field `")
+        .and_then(|rest| rest.split_once('`'));
+    let Some((field, tail)) = parsed.filter(|(field, _)| top.iter().any(|k| k == field)) else {
+        return TableError::Toml(e);
+    };
+    let rules = S::SHARED;
+    let mut keys: Vec<&str> = vec!["name", "kind"];
+    if S::USES_DESIGN {
+        keys.push("design");
+    }
+    if rules.r_is {
+        keys.push("R_is");
+    }
+    if let Some(m) = rules.map {
+        keys.push("resolution");
+        if m.bounds {
+            keys.push("box");
+        }
+        if m.samples {
+            keys.push("samples");
+        }
+    }
+    if rules.orientation != OrientationRule::None {
+        keys.extend(["theta", "theta_deg"]);
+    }
+    // serde names the expected fields between backticks.
+    keys.extend(tail.split('`').skip(1).step_by(2));
+    let near = keys
+        .iter()
+        .map(|k| (edit_distance(field, k), *k))
+        .min()
+        .filter(|&(d, k)| d <= 2.max(k.len() / 3));
+    let message = format!(
+        "unknown field `{field}`{} (kind {:?} takes {})",
+        near.map_or_else(String::new, |(_, k)| format!(", did you mean `{k}`?")),
+        S::KIND,
+        keys.join(", ")
+    );
+    TableError::Unknown {
+        key: field.to_string(),
+        message,
+        span: e.span(),
+    }
+}
+
+/// The Levenshtein distance between two keys (in characters).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diag = row[0];
+        row[0] = i + 1;
+        for j in 0..b.len() {
+            let next = (diag + usize::from(ca != b[j])).min(row[j] + 1).min(row[j + 1] + 1);
+            diag = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
 }
 
 /// One entry of the registry.
@@ -521,7 +599,8 @@ fn parse<S: Spec>(table: toml::Spanned<DeTable<'_>>, designs: &[NamedDesign]) ->
         map,
         theta,
     };
-    let spec = S::deserialize(table_de(&span, rest)).map_err(TableError::Toml)?;
+    let top: Vec<String> = rest.keys().map(|k| k.get_ref().to_string()).collect();
+    let spec = S::deserialize(table_de(&span, rest)).map_err(|e| unknown_key::<S>(e, &top))?;
     spec.validate(&common, &common.design).map_err(key_error)?;
     Ok(Box::new(Typed { common, spec }))
 }
