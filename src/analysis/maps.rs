@@ -383,22 +383,15 @@ fn candidates_of<const P: usize, const L: usize>(
             probe.ts.push(ts[c + 1] - d);
         }
     }
-    let which = [s == 0, s == 1, s == 2];
     let probe_ts = &probe.ts;
-    let probe_vals = &mut probe.vals;
-    kappas_chunked::<P, L>(
+    kappa_of::<P, L>(
         design,
         mode,
         pin,
+        s,
         probe_ts.len(),
         |k| Pose::new(x, y, wrap_angle(probe_ts[k])),
-        which,
-        |r| {
-            probe_vals.push(match r {
-                Some(r) => r[s],
-                None => f64::NAN,
-            })
-        },
+        &mut probe.vals,
     );
     // Whether cell c holds a maximum inside (kappa rises into it from both
     // ends); false for a cell not probed.
@@ -449,6 +442,28 @@ fn candidates_of<const P: usize, const L: usize>(
     }
 }
 
+/// kappa of matrix slot `s` alone at the n poses `pose(0..n)`, appended to
+/// `out` (NaN where unreachable): the probes' and the Brent searches'
+/// evaluations, P per kernel call.
+#[inline(always)]
+fn kappa_of<const P: usize, const L: usize>(
+    design: &Design,
+    mode: WorkingMode,
+    pin: f64,
+    s: usize,
+    n: usize,
+    pose: impl Fn(usize) -> Pose,
+    out: &mut Vec<f64>,
+) {
+    let which = [s == 0, s == 1, s == 2];
+    kappas_chunked::<P, L>(design, mode, pin, n, pose, which, |v| {
+        out.push(match v {
+            Some(v) => v[s],
+            None => f64::NAN,
+        })
+    });
+}
+
 /// Runs the Brent searches of matrix slot `s` (each with its point's index
 /// into `at`) in lock-step to convergence: each round asks every search
 /// still running for its next orientation and evaluates them all in one
@@ -464,7 +479,6 @@ fn lock_step<const P: usize, const L: usize>(
     s: usize,
     searches: &mut [(usize, Brent)],
 ) {
-    let which = [s == 0, s == 1, s == 2];
     let mut live: Vec<usize> = (0..searches.len()).collect();
     let mut asked: Vec<usize> = Vec::with_capacity(live.len());
     let mut poses: Vec<Pose> = Vec::with_capacity(live.len());
@@ -481,20 +495,7 @@ fn lock_step<const P: usize, const L: usize>(
             }
         }
         values.clear();
-        kappas_chunked::<P, L>(
-            design,
-            mode,
-            pin,
-            poses.len(),
-            |k| poses[k],
-            which,
-            |v| {
-                values.push(match v {
-                    Some(v) => v[s],
-                    None => f64::NAN,
-                })
-            },
-        );
+        kappa_of::<P, L>(design, mode, pin, s, poses.len(), |k| poses[k], &mut values);
         for (&k, &f) in asked.iter().zip(&values) {
             searches[k].1.tell(f);
         }

@@ -326,26 +326,11 @@ fn unknown_key<S: Spec>(e: toml::de::Error, top: &[String]) -> TableError {
     let Some((field, tail)) = parsed.filter(|(field, _)| top.iter().any(|k| k == field)) else {
         return TableError::Toml(e);
     };
-    let rules = S::SHARED;
-    let mut keys: Vec<&str> = vec!["name", "kind"];
-    if S::USES_DESIGN {
-        keys.push("design");
-    }
-    if rules.r_is {
-        keys.push("R_is");
-    }
-    if let Some(m) = rules.map {
-        keys.push("resolution");
-        if m.bounds {
-            keys.push("box");
-        }
-        if m.samples {
-            keys.push("samples");
-        }
-    }
-    if rules.orientation != OrientationRule::None {
-        keys.extend(["theta", "theta_deg"]);
-    }
+    let mut keys: Vec<&str> = shared_keys(S::SHARED)
+        .into_iter()
+        .filter(|&k| S::USES_DESIGN || k != "design")
+        .collect();
+    keys.insert(1, "kind");
     // serde names the expected fields between backticks.
     keys.extend(tail.split('`').skip(1).step_by(2));
     let near = keys
@@ -364,6 +349,28 @@ fn unknown_key<S: Spec>(e: toml::de::Error, top: &[String]) -> TableError {
         message,
         span: e.span(),
     }
+}
+
+/// The shared keys a kind with these rules reads from its table, in order
+/// (`name` and `design` always: a kind that takes no design refuses one).
+fn shared_keys(rules: Shared) -> Vec<&'static str> {
+    let mut keys = vec!["name", "design"];
+    if rules.r_is {
+        keys.push("R_is");
+    }
+    if let Some(m) = rules.map {
+        keys.push("resolution");
+        if m.bounds {
+            keys.push("box");
+        }
+        if m.samples {
+            keys.push("samples");
+        }
+    }
+    if rules.orientation != OrientationRule::None {
+        keys.extend(["theta", "theta_deg"]);
+    }
+    keys
 }
 
 /// The Levenshtein distance between two keys (in characters).
@@ -506,23 +513,8 @@ fn parse<S: Spec>(table: toml::Spanned<DeTable<'_>>, designs: &[NamedDesign]) ->
             taken.insert(k, v);
         }
     };
-    take("name");
-    take("design");
-    if rules.r_is {
-        take("R_is");
-    }
-    if let Some(m) = rules.map {
-        take("resolution");
-        if m.bounds {
-            take("box");
-        }
-        if m.samples {
-            take("samples");
-        }
-    }
-    if rules.orientation != OrientationRule::None {
-        take("theta");
-        take("theta_deg");
+    for key in shared_keys(rules) {
+        take(key);
     }
     let spans: Vec<(String, std::ops::Range<usize>)> =
         taken.iter().map(|(k, v)| (k.get_ref().to_string(), v.span())).collect();
