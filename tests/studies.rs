@@ -233,6 +233,9 @@ fn studies_sharing_a_map_write_what_each_writes_alone() {
     // study's files must be byte for byte those of the study run alone.
     // (A kappa_map's box makes its grid; the indices use the default box,
     // so `shared` below shares with them through the default box too.)
+    // The sweep and the claims read only means: the sweep's design at
+    // R/r = 2 is the indices' (and its error estimates' coarser grids are
+    // theirs), and the claims' sweep is the sweep's.
     let studies = [
         "name = \"a1\"\nkind = \"kappa_map\"\nmatrix = \"A\"\nmode = 1\nresolution = 17",
         "name = \"k1\"\nkind = \"kappa_map\"\nmatrix = \"K\"\nmode = 1\nresolution = 17",
@@ -240,6 +243,8 @@ fn studies_sharing_a_map_write_what_each_writes_alone() {
         "name = \"gi\"\nkind = \"global_indices\"\nmatrix = \"K\"\nmode = 2\nresolution = 17",
         "name = \"other\"\nkind = \"kappa_map\"\nmatrix = \"A\"\nmode = 1\nresolution = 13",
         "name = \"a2\"\nkind = \"kappa_map\"\nmatrix = \"A\"\nmode = 2\nresolution = 17",
+        "name = \"sw\"\nkind = \"sweep\"\nR_over_r = [1.0, 2.0, 1.0]\nresolution = 17",
+        "name = \"sw_b\"\nkind = \"sweep\"\nR_over_r = [1.0, 2.0, 1.0]\nmatrices = [\"B\"]\nmodes = [1]\nerror_estimate = false\nresolution = 17",
     ];
     let all: String = studies.iter().map(|s| format!("\n[[study]]\n{s}\n")).collect();
     let (_d, together, _) = run(&format!("{DESIGN}{all}"));
@@ -259,6 +264,30 @@ fn studies_sharing_a_map_write_what_each_writes_alone() {
             );
         }
     }
+    // The sweep's estimated error at R/r = 2 is the indices' (same design,
+    // mode, matrix, grids and formula).
+    let gi: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(together.join("gi.json")).unwrap()).unwrap();
+    let (h, rows) = csv(&together.join("sw.csv"));
+    let row = rows
+        .iter()
+        .find(|r| r[col(&h, "R_over_r")] == "2" && r[col(&h, "mode")] == "2" && r[col(&h, "matrix")] == "K")
+        .expect("the sweep's row at R/r = 2, WM2, Kbar");
+    let num = |s: &str| s.parse::<f64>().unwrap();
+    assert_eq!(
+        num(&row[col(&h, "kappa_mean")]),
+        gi["at"]["kappa_mean"].as_f64().unwrap()
+    );
+    let est = num(&row[col(&h, "kappa_mean_error")]);
+    assert!(est > 0.0 && est.is_finite(), "{est}");
+    assert_eq!(est, gi["error_estimate"]["kappa_mean"].as_f64().unwrap());
+    assert_eq!(
+        num(&row[col(&h, "kappa_mean_xyt_error")]),
+        gi["error_estimate"]["kappa_mean_xyt"].as_f64().unwrap()
+    );
+    // Without estimates, no error columns.
+    let (h, _) = csv(&together.join("sw_b.csv"));
+    assert!(!h.iter().any(|c| c.ends_with("_error")), "{h:?}");
 }
 
 /// The estimated error beside each mean of `global_indices` (the larger of

@@ -310,3 +310,57 @@ seed = 11
         assert!(x == y, "{f} differs between 1 and 2 threads");
     }
 }
+
+/// The front's `kappa_mean_error` is what `global_indices` states beside
+/// the same design's mean: the same formula on the same coarser grids (and
+/// the same mean, bit for bit).
+#[test]
+fn a_front_designs_kappa_mean_error_is_the_global_indices_estimate() {
+    let (_dir, out) = common::run_scenario(
+        r#"
+[design]
+r = 1.0
+l = 2.0
+R = 2.0
+
+[[study]]
+name = "f"
+kind = "synthesis"
+variables = { R = [1.5, 3.0] }
+objectives = ["max:kappa_mean", "min:footprint"]
+mode = 1
+matrix = "K"
+kappa_min = 0.2
+theta_range_deg = [0.0, 0.0]
+resolution = 13
+population = 8
+generations = 2
+seed = 5
+"#,
+        2,
+    );
+    let text = std::fs::read_to_string(out.join("f.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    assert_eq!(header.last(), Some(&"kappa_mean_error"), "{header:?}");
+    let row: Vec<&str> = text.lines().nth(1).expect("a front design").split(',').collect();
+    let at = |name: &str| row[header.iter().position(|h| *h == name).unwrap()];
+    let (_d2, gi) = common::run_scenario(
+        &format!(
+            "[design]\nr = 1.0\nl = 2.0\nR = {}\n\n[[study]]\nname = \"g\"\nkind = \"global_indices\"\nmatrix = \"K\"\nmode = 1\nresolution = 13\n",
+            at("R")
+        ),
+        2,
+    );
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(gi.join("g.json")).unwrap()).unwrap();
+    let num = |s: &str| s.parse::<f64>().unwrap();
+    assert_eq!(num(at("kappa_mean")), j["at"]["kappa_mean"].as_f64().unwrap());
+    let est = num(at("kappa_mean_error"));
+    assert!(est.is_finite() && est > 0.0, "{est}");
+    assert_eq!(est, j["error_estimate"]["kappa_mean"].as_f64().unwrap());
+    // And in the JSON's front.
+    let f: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("f.json")).unwrap()).unwrap();
+    assert_eq!(f["front"][0]["kappa_mean_error"].as_f64(), Some(est));
+    // Not in the file of every design (its designs are not all estimated).
+    let all = std::fs::read_to_string(out.join("f_all.csv")).unwrap();
+    assert!(!all.lines().next().unwrap().contains("kappa_mean_error"));
+}

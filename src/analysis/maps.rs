@@ -830,8 +830,14 @@ impl MapSet {
     /// (A cell counts if any computed map has a value there: maps not asked
     /// for are NaN everywhere.)
     pub fn grid_area(&self) -> f64 {
+        self.grid_area_of([true; 3])
+    }
+
+    /// [`MapSet::grid_area`] counting the maps of `which` only: what
+    /// `self.only(which).grid_area()` gives.
+    pub fn grid_area_of(&self, which: [bool; 3]) -> f64 {
         let reachable = (0..self.maps[0].kappa.len())
-            .filter(|&c| self.maps.iter().any(|m| m.kappa[c].is_finite()))
+            .filter(|&c| (0..3).any(|m| which[m] && self.maps[m].kappa[c].is_finite()))
             .count();
         reachable as f64 * self.maps[0].grid.cell_area()
     }

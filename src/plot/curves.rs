@@ -12,6 +12,38 @@ pub(super) struct CurvesFigure<'a> {
     pub(super) log: (bool, bool),
     /// Points only, no lines (always with point markers).
     pub(super) points_only: bool,
+    /// Half-widths of a shaded band about each series (empty: none).
+    pub(super) bands: &'a [Vec<f64>],
+}
+
+impl<'a> CurvesFigure<'a> {
+    /// Lines on linear axes, without bands.
+    pub(super) fn plain(
+        series: &'a [Series],
+        x_label: &'a str,
+        y_label: &'a str,
+        title: &'a str,
+        markers: &'a [Marker],
+    ) -> CurvesFigure<'a> {
+        CurvesFigure {
+            series,
+            x_label,
+            y_label,
+            title,
+            markers,
+            log: (false, false),
+            points_only: false,
+            bands: &[],
+        }
+    }
+
+    /// The band's half-width of series `k` at point `i` (0 without one).
+    fn band(&self, k: usize, i: usize) -> f64 {
+        match self.bands.get(k).and_then(|b| b.get(i)) {
+            Some(&w) if w.is_finite() && w > 0.0 => w,
+            _ => 0.0,
+        }
+    }
 }
 
 impl Figure for CurvesFigure<'_> {
@@ -36,7 +68,14 @@ impl Figure for CurvesFigure<'_> {
                 .map(|p| (p.0, 0.0))
                 .chain(marker_x.map(|x| (x, 0.0))),
         );
-        let yb = Bbox::of_points(points().filter(finite).map(|p| (0.0, p.1)));
+        // The y range holds the bands.
+        let banded = self.series.iter().enumerate().flat_map(|(k, s)| {
+            (0..s.y.len()).flat_map(move |i| {
+                let w = self.band(k, i);
+                [(s.x[i], s.y[i] - w), (s.x[i], s.y[i] + w)]
+            })
+        });
+        let yb = Bbox::of_points(banded.filter(finite).map(|p| (0.0, p.1)));
         let (x0, x1) = xb.map_or((0.0, 1.0), |b| padded_range(b.x0, b.x1, 0.02));
         let (y0, mut y1) = yb.map_or((0.0, 1.0), |b| padded_range(b.y0, b.y1, 0.06));
         // Head room for the marker labels.
@@ -136,12 +175,43 @@ impl CurvesFigure<'_> {
         Ok(label_boxes)
     }
 
+    /// Series `k`'s band, translucent in its colour: one polygon per run
+    /// of points with a finite value and a band.
+    fn draw_band<DB: DrawingBackend>(
+        &self,
+        pen: &Pen<DB>,
+        view: &View,
+        k: usize,
+        color: RGBColor,
+    ) -> Result<(), PlotError> {
+        let s = &self.series[k];
+        let mut run: Vec<usize> = Vec::new();
+        for i in 0..=s.y.len() {
+            let on = i < s.y.len() && s.x[i].is_finite() && s.y[i].is_finite() && self.band(k, i) > 0.0;
+            if on {
+                run.push(i);
+                continue;
+            }
+            if run.len() >= 2 {
+                let upper = run.iter().map(|&j| view.map((s.x[j], s.y[j] + self.band(k, j))));
+                let lower = run.iter().rev().map(|&j| view.map((s.x[j], s.y[j] - self.band(k, j))));
+                pen.polygon(&upper.chain(lower).collect::<Vec<Pt>>(), rgba(color, 0.22))?;
+            }
+            run.clear();
+        }
+        Ok(())
+    }
+
     /// The curves: one polyline per run of finite points. Returns the
     /// sampled pixels of the drawn lines and the legend entries.
     fn curves<DB: DrawingBackend>(&self, pen: &Pen<DB>, view: &View) -> Result<(Vec<Pt>, Vec<Entry>), PlotError> {
         let plot = view.px;
         let mut all_px: Vec<Pt> = Vec::new();
         let mut entries = Vec::new();
+        // Every band under every line.
+        for k in 0..self.series.len() {
+            self.draw_band(pen, view, k, PALETTE[k % PALETTE.len()])?;
+        }
         for (k, s) in self.series.iter().enumerate() {
             let color = PALETTE[k % PALETTE.len()];
             let n_finite =

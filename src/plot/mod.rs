@@ -216,6 +216,44 @@ pub fn curves(
     curves_log(series, x_label, y_label, title, markers, (false, false), stem)
 }
 
+/// [`curves`] with a shaded band `y ± bands[k][i]` under each series k (a
+/// mean and its estimated error, say): one half-width per point, NaN or
+/// negative where there is none; `bands` is empty or has one entry per
+/// series. The y axis holds the bands.
+pub fn curves_with_bands(
+    series: &[Series],
+    bands: &[Vec<f64>],
+    x_label: &str,
+    y_label: &str,
+    title: &str,
+    markers: &[Marker],
+    stem: &Path,
+) -> Result<Vec<PathBuf>, PlotError> {
+    if !bands.is_empty() && bands.len() != series.len() {
+        return Err(PlotError(format!(
+            "curves_with_bands: {} series but {} bands",
+            series.len(),
+            bands.len()
+        )));
+    }
+    for (s, b) in series.iter().zip(bands) {
+        if s.x.len() != s.y.len() || b.len() != s.y.len() {
+            return Err(PlotError(format!(
+                "curves_with_bands: series {:?} has {} x values, {} y values and {} band widths",
+                s.name,
+                s.x.len(),
+                s.y.len(),
+                b.len()
+            )));
+        }
+    }
+    let fig = CurvesFigure {
+        bands,
+        ..CurvesFigure::plain(series, x_label, y_label, title, markers)
+    };
+    render(&fig, stem)
+}
+
 /// [`curves`] with logarithmic axes where `log = (x, y)` says so: points
 /// with a non-positive coordinate on a log axis are gaps; ticks read 1e-5,
 /// 3.2e-5, ...
@@ -261,13 +299,8 @@ pub fn curves_log(
         })
         .collect();
     let fig = CurvesFigure {
-        series: &logged,
-        x_label,
-        y_label,
-        title,
-        markers: &markers,
         log,
-        points_only: false,
+        ..CurvesFigure::plain(&logged, x_label, y_label, title, &markers)
     };
     render(&fig, stem)
 }
@@ -298,13 +331,8 @@ pub fn pareto_front(
     }
     let fig = FrontFigure {
         curves: CurvesFigure {
-            series,
-            x_label,
-            y_label,
-            title,
-            markers,
-            log: (false, false),
             points_only,
+            ..CurvesFigure::plain(series, x_label, y_label, title, markers)
         },
         thumbs,
     };

@@ -3,7 +3,7 @@
 //! and JSON forms of a map, and the files, summary and report section of a
 //! single-map study.
 
-use super::{Ctx, MapKey, MapNeed, StudyError, StudyOutput, design_tag};
+use super::{Ctx, MapKey, MapNeed, Means, StudyError, StudyOutput, design_tag};
 use crate::analysis::grid::{Grid, KappaMap, Matrix};
 use crate::analysis::maps::{MapSet, Search, kappa_star_maps_for};
 use crate::app::format::{GridDef, MatrixDef, ModeDef};
@@ -95,7 +95,73 @@ pub(super) fn star_need(
             search: search(samples),
         },
         which: Matrix::ALL.map(|m| matrices.contains(&m)),
+        means_only: false,
     }
+}
+
+/// The resolutions of the error estimates' coarser maps: about a half and
+/// two thirds of `n` (None below 6 cells).
+pub(super) fn coarser(n: usize) -> Option<[usize; 2]> {
+    (n >= 6).then_some([n.div_ceil(2), (2 * n).div_ceil(3)])
+}
+
+/// The estimated error of a grid mean `v_n` at resolution `n` from the same
+/// mean at coarser resolutions `m`: the larger of `|v_n − v_m| / (n/m −
+/// 1)`, what an error `C·h` would give (`docs/model.md`, "Isoconditioning
+/// loci and global indices": an indicator, not a bound; two coarser grids,
+/// because one alone cancels by chance).
+pub(super) fn error_estimate(v_n: f64, n: usize, coarse: &[(f64, usize)]) -> f64 {
+    coarse
+        .iter()
+        .map(|&(v_m, m)| (v_n - v_m).abs() / (n as f64 / m as f64 - 1.0))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// What [`star_means`] asks the run's cache for: the means of `design`'s
+/// maps of `matrices` in `mode` on the default box at `n`×`n`.
+pub(super) fn means_need(
+    design: &Design,
+    mode: WorkingMode,
+    n: usize,
+    matrices: &[Matrix],
+    samples: Option<usize>,
+) -> MapNeed {
+    MapNeed {
+        means_only: true,
+        ..star_need(design, mode, grid_for(design, None, n), matrices, samples)
+    }
+}
+
+/// The means of `design`'s kappa* maps of `matrices` (only) in `mode` on
+/// the default box at `n`×`n`, from the run's cache when an earlier study
+/// computed them, else computed (with what later studies will ask for at
+/// the same key, kept for them); `advance` is told of every cell, computed
+/// or not.
+pub(super) fn star_means(
+    ctx: &Ctx,
+    design: &Design,
+    mode: WorkingMode,
+    n: usize,
+    matrices: &[Matrix],
+    samples: Option<usize>,
+    advance: &(dyn Fn(usize) + Sync),
+) -> Result<Means, StudyError> {
+    let MapNeed { key, which, .. } = means_need(design, mode, n, matrices, samples);
+    if let Some(m) = ctx.maps.get_means(&key, which) {
+        advance(key.grid.len());
+        return Ok(m);
+    }
+    let set = kappa_star_maps_for(
+        design,
+        mode,
+        key.grid,
+        &key.search,
+        ctx.par,
+        advance,
+        ctx.maps.to_compute(&key, which),
+    )
+    .map_err(|e| StudyError::Invalid(e.to_string()))?;
+    Ok(ctx.maps.keep_for_means(key, set, which))
 }
 
 /// kappa* maps of `matrices` (only) in `mode`, with progress: from the
@@ -109,7 +175,7 @@ pub(super) fn star_map(
     matrices: &[Matrix],
     samples: Option<usize>,
 ) -> Result<MapSet, StudyError> {
-    let MapNeed { key, which } = star_need(ctx.design, mode, grid, matrices, samples);
+    let MapNeed { key, which, .. } = star_need(ctx.design, mode, grid, matrices, samples);
     ctx.progress.start(label, grid.len() as u64);
     if let Some(set) = ctx.maps.get(&key, which) {
         ctx.progress.advance(grid.len() as u64);

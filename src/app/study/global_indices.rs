@@ -1,7 +1,7 @@
 //! `global_indices`: workspace area S and the mean conditioning, with the
 //! resolution used and, on request, the same at twice the resolution.
 
-use super::figures::{grid_for, star_map, star_need};
+use super::figures::{coarser, error_estimate, means_need, star_means};
 use super::kappa_map::STAR_MAP;
 use super::{Common, Ctx, MapNeed, Shared, Spec, StudyError, StudyOutput, check_family_modes, files};
 use crate::analysis::grid::Matrix;
@@ -60,16 +60,7 @@ impl Spec for GlobalIndices {
         sizes.extend(coarser(n).into_iter().flatten());
         sizes
             .into_iter()
-            .map(|n| {
-                let grid = grid_for(&common.design, None, n);
-                star_need(
-                    &common.design,
-                    self.mode.0,
-                    grid,
-                    &[self.matrix.0],
-                    common.map().samples,
-                )
-            })
+            .map(|n| means_need(&common.design, self.mode.0, n, &[self.matrix.0], common.map().samples))
             .collect()
     }
 
@@ -87,27 +78,17 @@ pub(super) fn indices(
     n: usize,
     samples: Option<usize>,
 ) -> Result<Indices, StudyError> {
-    let grid = grid_for(ctx.design, None, n);
-    let set = star_map(ctx, label, mode, grid, &[matrix], samples)?;
-    Ok(Indices::of(&set, matrix))
-}
-
-/// The resolutions of the error estimates' coarser maps: about a half and
-/// two thirds of `n` (None below 6 cells).
-fn coarser(n: usize) -> Option<[usize; 2]> {
-    (n >= 6).then_some([n.div_ceil(2), (2 * n).div_ceil(3)])
-}
-
-/// The estimated error of a grid mean `v_n` at resolution `n` from the same
-/// mean at coarser resolutions `m`: the larger of `|v_n − v_m| / (n/m −
-/// 1)`, what an error `C·h` would give (`docs/model.md`, "Isoconditioning
-/// loci and global indices": an indicator, not a bound; two coarser grids,
-/// because one alone cancels by chance).
-fn error_estimate(v_n: f64, n: usize, coarse: &[(f64, usize)]) -> f64 {
-    coarse
-        .iter()
-        .map(|&(v_m, m)| (v_n - v_m).abs() / (n as f64 / m as f64 - 1.0))
-        .fold(f64::NEG_INFINITY, f64::max)
+    ctx.progress.start(label, (n * n) as u64);
+    let means = star_means(ctx, ctx.design, mode, n, &[matrix], samples, &|c| {
+        ctx.progress.advance(c as u64)
+    })?;
+    ctx.progress.finish();
+    Ok(Indices {
+        resolution: n,
+        s_grid: means.s_grid,
+        kappa_mean: means.kappa_star_of(matrix),
+        kappa_mean_xyt: means.kappa_xyt_of(matrix),
+    })
 }
 
 /// Estimated errors of the means at the study's resolution.

@@ -3,12 +3,12 @@
 //! each verdict. Verdicts are computed from those numbers by rules fixed
 //! here in advance (stated in each claim's evidence), never decided by hand.
 
-use super::figures::grid_for;
+use super::figures::{grid_for, star_map, star_need};
 use super::paper;
-use super::sweep::{SweepRow, argmax, check_designs, ratio_designs, sweep_rows};
-use super::{Common, Ctx, RunsOn, Shared, Spec, StudyError, StudyOutput, files, paper_of};
+use super::sweep::{SweepPlan, SweepRow, argmax, check_designs, ratio_designs};
+use super::{Common, Ctx, MapNeed, RunsOn, Shared, Spec, StudyError, StudyOutput, files, paper_of};
 use crate::analysis::grid::{Grid, KappaMap, Matrix};
-use crate::analysis::maps::{MapSet, PointResult, Search, kappa_star_at, kappa_star_maps};
+use crate::analysis::maps::{MapSet, PointResult, Search, kappa_star_at};
 use crate::app::keys::{KeyError, MapRule, OrientationRule, Range, check_grid_cells, check_map_cost_of};
 use crate::app::output::write_json;
 use crate::kinematics::design::{Design, RReading};
@@ -82,6 +82,30 @@ impl Spec for PaperClaims {
 
     fn outputs(&self, common: &Common) -> Vec<String> {
         files(&common.name, &["json", "md"])
+    }
+
+    /// The means of its two sweeps (one per reading), which a `sweep`
+    /// study of the same run may already have computed.
+    fn map_needs(&self, common: &Common) -> Vec<MapNeed> {
+        let mut out = Vec::new();
+        for reading in [RReading::Circumradius, RReading::Inradius] {
+            let Ok(d) = common.design.with_r_read_as(reading) else {
+                continue;
+            };
+            let lr = paper_of(&d).l / paper_of(&d).r;
+            let points: Vec<(f64, f64)> = self.r_over_r.values().iter().map(|&r| (r, lr)).collect();
+            let n = common.map().resolution;
+            let grid = grid_for(&d, None, n);
+            out.extend(
+                WorkingMode::ALL[..2]
+                    .iter()
+                    .map(|&m| star_need(&d, m, grid, &Matrix::ALL, None)),
+            );
+            if let Ok(designs) = ratio_designs(&d, &points) {
+                out.extend(claims_sweep(&designs, n).needs());
+            }
+        }
+        out
     }
 
     fn run(&self, ctx: &Ctx, common: &Common) -> Result<StudyOutput, StudyError> {
@@ -266,18 +290,17 @@ impl Judge<'_> {
     }
 
     /// The kappa* maps of `mode` on `grid`, with progress.
+    /// The three maps of `mode` (from the run's cache when an earlier
+    /// study computed them).
     fn maps(&self, grid: Grid, mode: WorkingMode) -> Result<MapSet, StudyError> {
-        let ctx = self.ctx;
-        ctx.progress.start(
+        star_map(
+            &self.ctx.with_design(&self.d),
             &format!("claims {} maps WM{}", self.rd, mode.number()),
-            grid.len() as u64,
-        );
-        let r = kappa_star_maps(&self.d, mode, grid, &Search::default(), ctx.par, &|n| {
-            ctx.progress.advance(n as u64)
-        })
-        .map_err(|e| StudyError::Invalid(e.to_string()));
-        ctx.progress.finish();
-        r
+            mode,
+            grid,
+            &Matrix::ALL,
+            None,
+        )
     }
 
     fn b_maps_identical(&self, m1: &MapSet, m2: &MapSet) -> Claim {
@@ -454,15 +477,16 @@ impl Curves<'_, '_> {
         let j = self.judge;
         let pts: Vec<(f64, f64)> = xs.iter().map(|&x| (x, self.lr)).collect();
         let label = format!("claims {} 2n check", j.rd);
-        let rows = sweep_rows(
-            &j.ctx.with_design(&j.d),
-            &label,
-            &ratio_designs(&j.d, &pts)?,
-            &[mode],
-            &[m],
-            2 * j.resolution,
-            None,
-        )?;
+        let designs = ratio_designs(&j.d, &pts)?;
+        let plan = SweepPlan {
+            designs: &designs,
+            modes: &[mode],
+            matrices: &[m],
+            resolution: 2 * j.resolution,
+            samples: None,
+            estimate: false,
+        };
+        let rows = plan.rows(&j.ctx.with_design(&j.d), &label)?;
         Ok(rows.iter().map(|r| r.kappa_mean).collect())
     }
 
@@ -634,6 +658,19 @@ impl Curves<'_, '_> {
 /// Orientations tested for a parallel singularity, 5° apart.
 const SING_ORIENTATIONS: usize = 72;
 
+/// The sweep of the index claims over `designs`: both modes, the three
+/// matrices, the default search, no error estimates.
+fn claims_sweep(designs: &[(f64, f64, Design)], resolution: usize) -> SweepPlan<'_> {
+    SweepPlan {
+        designs,
+        modes: &[WorkingMode::ALL[0], WorkingMode::ALL[1]],
+        matrices: &Matrix::ALL,
+        resolution,
+        samples: None,
+        estimate: false,
+    }
+}
+
 fn claims_for(ctx: &Ctx, common: &Common, spec: &PaperClaims, reading: RReading) -> Result<Vec<Claim>, StudyError> {
     let base = ctx.design;
     let p = paper_of(base);
@@ -663,15 +700,9 @@ fn claims_for(ctx: &Ctx, common: &Common, spec: &PaperClaims, reading: RReading)
     // Index claims over an R/r sweep.
     let rrs = spec.r_over_r.values();
     let points: Vec<(f64, f64)> = rrs.iter().map(|&r| (r, lr)).collect();
-    let rows = sweep_rows(
-        &ctx.with_design(&judge.d),
-        &format!("claims {} sweep", judge.rd),
-        &ratio_designs(&judge.d, &points)?,
-        &[wm(1), wm(2)],
-        &Matrix::ALL,
-        resolution,
-        None,
-    )?;
+    let designs = ratio_designs(&judge.d, &points)?;
+    let rows =
+        claims_sweep(&designs, resolution).rows(&ctx.with_design(&judge.d), &format!("claims {} sweep", judge.rd))?;
     let curves = Curves {
         judge: &judge,
         rows,

@@ -8,13 +8,12 @@
 //!   (`R`, `r`, `"lengths[0]"`, `offset_deg`, ...), the first on the x axis,
 //!   the second one figure each (`docs/scenarios.md`, "sweep").
 
-use super::figures::{grid_for, md_images, search, written};
+use super::figures::{coarser, error_estimate, md_images, means_need, star_means, written};
 use super::kappa_map::STAR_MAP;
 use super::kappa_map_panels::default_modes;
 use super::paper;
-use super::{Common, Ctx, RunsOn, Shared, Spec, StudyError, StudyOutput, check_family_modes, files};
+use super::{Common, Ctx, MapNeed, Means, RunsOn, Shared, Spec, StudyError, StudyOutput, check_family_modes, files};
 use crate::analysis::grid::Matrix;
-use crate::analysis::maps::kappa_star_maps_for;
 use crate::app::format::{MatrixKey, Mode};
 use crate::app::keys::{KeyError, MapRule, OrientationRule, Range, check_map_cost};
 use crate::app::output::{Csv, num};
@@ -74,6 +73,14 @@ pub struct Sweep {
     /// Matrices (default all three).
     #[serde(default = "all_matrices")]
     pub matrices: Vec<MatrixKey>,
+    /// Whether to estimate the means' errors from two coarser grids
+    /// (default true; they cost 0.7 of the sweep's maps).
+    #[serde(default = "yes")]
+    pub error_estimate: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// The map keys of a sweep: the default box of each design.
@@ -380,7 +387,18 @@ impl Spec for Sweep {
         // build its designs (two 10 001-value axes are 1e8 of them).
         let (x, z) = self.axes(design);
         let count = x.values.len() as f64 * z.as_ref().map_or(1.0, |z| z.values.len() as f64);
-        check_map_cost(common.map().samples_of(count * self.modes(design).len() as f64))?;
+        // With the error estimates, each point's maps at the two coarser
+        // resolutions too.
+        let n = common.map().resolution as f64;
+        let coarse: f64 = match coarser(common.map().resolution) {
+            Some(ms) if self.error_estimate => ms.iter().map(|&m| (m * m) as f64 / (n * n)).sum(),
+            _ => 0.0,
+        };
+        check_map_cost(
+            common
+                .map()
+                .samples_of(count * self.modes(design).len() as f64 * (1.0 + coarse)),
+        )?;
         let key = if self.vary.is_some() { "vary" } else { "R_over_r" };
         for pt in self.points(design) {
             self.design_at(design, pt)
@@ -404,8 +422,44 @@ impl Spec for Sweep {
         out
     }
 
+    fn map_needs(&self, common: &Common) -> Vec<MapNeed> {
+        let design = &common.design;
+        // Points whose design cannot be built are refused by `validate`.
+        let designs: Vec<(f64, f64, Design)> = self
+            .points(design)
+            .into_iter()
+            .filter_map(|pt| Some((pt.0, pt.1, self.design_at(design, pt).ok()?)))
+            .collect();
+        let (modes, matrices) = (self.modes(design), self.matrix_list());
+        self.plan(&designs, &modes, &matrices, common).needs()
+    }
+
     fn run(&self, ctx: &Ctx, common: &Common) -> Result<StudyOutput, StudyError> {
         run(ctx, common, self)
+    }
+}
+
+impl Sweep {
+    fn matrix_list(&self) -> Vec<Matrix> {
+        self.matrices.iter().map(|m| m.0).collect()
+    }
+
+    /// The sweep's maps of `designs`.
+    fn plan<'a>(
+        &self,
+        designs: &'a [(f64, f64, Design)],
+        modes: &'a [WorkingMode],
+        matrices: &'a [Matrix],
+        common: &Common,
+    ) -> SweepPlan<'a> {
+        SweepPlan {
+            designs,
+            modes,
+            matrices,
+            resolution: common.map().resolution,
+            samples: common.map().samples,
+            estimate: self.error_estimate,
+        }
     }
 }
 
@@ -431,6 +485,9 @@ pub struct SweepRow {
     pub kappa_mean_xyt: f64,
     /// Workspace area from the grid (m²).
     pub s_grid: f64,
+    /// The estimated errors of `kappa_mean` and `kappa_mean_xyt` (from the
+    /// grid; [`error_estimate`]), NaN when not estimated.
+    pub errors: [f64; 2],
 }
 
 /// The design at (R/r, l/r) keeping r, L, the stroke and the R reading of
@@ -460,55 +517,92 @@ fn area_of(d: &Design, mode: WorkingMode) -> (f64, f64) {
     }
 }
 
-/// Every (point, mode, matrix) row of the designs `designs` (each with
-/// its x and z), with one progress bar over all maps.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn sweep_rows(
-    ctx: &Ctx,
-    label: &str,
-    designs: &[(f64, f64, Design)],
-    modes: &[WorkingMode],
-    matrices: &[Matrix],
-    resolution: usize,
-    samples: Option<usize>,
-) -> Result<Vec<SweepRow>, StudyError> {
-    let search = search(samples);
-    let which = Matrix::ALL.map(|m| matrices.contains(&m));
-    ctx.progress
-        .start(label, (designs.len() * modes.len() * resolution * resolution) as u64);
-    let mut rows = Vec::new();
-    for (x, z, d) in designs {
-        let grid = grid_for(d, None, resolution);
-        for &mode in modes {
-            let (s, s_error) = area_of(d, mode);
-            let set = kappa_star_maps_for(
-                d,
-                mode,
-                grid,
-                &search,
-                ctx.par,
-                &|n| ctx.progress.advance(n as u64),
-                which,
-            )
-            .map_err(|e| StudyError::Invalid(e.to_string()))?;
-            let (mean, mean_xyt) = (set.mean_kappa_star(), set.mean_kappa_xyt());
-            for &m in matrices {
-                rows.push(SweepRow {
-                    x: *x,
-                    z: *z,
-                    mode,
-                    matrix: m,
-                    s,
-                    s_error,
-                    kappa_mean: mean[m.slot()],
-                    kappa_mean_xyt: mean_xyt[m.slot()],
-                    s_grid: set.grid_area(),
-                });
+/// The maps of a sweep: of `designs` (each with its x and z) in `modes`,
+/// for `matrices`, at `resolution` and, with `estimate`, at the coarser
+/// resolutions of the means' error estimates ([`coarser`]).
+pub(super) struct SweepPlan<'a> {
+    pub designs: &'a [(f64, f64, Design)],
+    pub modes: &'a [WorkingMode],
+    pub matrices: &'a [Matrix],
+    pub resolution: usize,
+    pub samples: Option<usize>,
+    pub estimate: bool,
+}
+
+impl SweepPlan<'_> {
+    /// The resolutions of each design's maps, the sweep's first.
+    fn resolutions(&self) -> Vec<usize> {
+        let mut ns = vec![self.resolution];
+        if self.estimate {
+            ns.extend(coarser(self.resolution).into_iter().flatten());
+        }
+        ns
+    }
+
+    /// What the sweep asks the run's cache for: the means of every map.
+    pub fn needs(&self) -> Vec<MapNeed> {
+        let ns = self.resolutions();
+        let mut out = Vec::new();
+        for (_, _, d) in self.designs {
+            for &mode in self.modes {
+                for &n in &ns {
+                    out.push(means_need(d, mode, n, self.matrices, self.samples));
+                }
             }
         }
+        out
     }
-    ctx.progress.finish();
-    Ok(rows)
+
+    /// Every (point, mode, matrix) row, with one progress bar over all
+    /// maps; a map an earlier study of the run computed is not computed
+    /// again (the run's cache).
+    pub fn rows(&self, ctx: &Ctx, label: &str) -> Result<Vec<SweepRow>, StudyError> {
+        let ns = self.resolutions();
+        let cells: usize = ns.iter().map(|n| n * n).sum();
+        ctx.progress
+            .start(label, (self.designs.len() * self.modes.len() * cells) as u64);
+        let advance = |n: usize| ctx.progress.advance(n as u64);
+        let mut rows = Vec::new();
+        for (x, z, d) in self.designs {
+            for &mode in self.modes {
+                let (s, s_error) = area_of(d, mode);
+                let mut means = Vec::new();
+                for &n in &ns {
+                    means.push(star_means(ctx, d, mode, n, self.matrices, self.samples, &advance)?);
+                }
+                let at = means[0];
+                for &m in self.matrices {
+                    // The same mean at the coarser resolutions (none
+                    // without `estimate`, or below 6 cells).
+                    let coarse = |f: fn(&Means, Matrix) -> f64| -> Vec<(f64, usize)> {
+                        means[1..].iter().zip(&ns[1..]).map(|(c, &n)| (f(c, m), n)).collect()
+                    };
+                    let err = |f: fn(&Means, Matrix) -> f64| {
+                        let c = coarse(f);
+                        if c.is_empty() {
+                            f64::NAN
+                        } else {
+                            error_estimate(f(&at, m), self.resolution, &c)
+                        }
+                    };
+                    rows.push(SweepRow {
+                        x: *x,
+                        z: *z,
+                        mode,
+                        matrix: m,
+                        s,
+                        s_error,
+                        kappa_mean: at.kappa_star_of(m),
+                        kappa_mean_xyt: at.kappa_xyt_of(m),
+                        s_grid: at.s_grid,
+                        errors: [err(Means::kappa_star_of), err(Means::kappa_xyt_of)],
+                    });
+                }
+            }
+        }
+        ctx.progress.finish();
+        Ok(rows)
+    }
 }
 
 /// The designs of a ratio sweep at `points` (R/r, l/r).
@@ -655,6 +749,15 @@ fn s_figure(
     Ok(())
 }
 
+/// An axis as warnings and the report name it: `R/r`, `l/r`, or the key.
+fn axis_text(a: &Axis) -> &str {
+    match a.key.as_str() {
+        "R_over_r" => "R/r",
+        "l_over_r" => "l/r",
+        k => k,
+    }
+}
+
 /// The x axis as titles name it: `R/r`, or the key.
 fn short(a: &Axis) -> &str {
     if a.key == "R_over_r" { "R/r" } else { &a.key }
@@ -708,11 +811,23 @@ fn kappa_figure(
         short(lab.x),
         lab.at
     );
+    // The estimated errors as a band, where they were estimated.
+    let bands: Vec<Vec<f64>> = modes
+        .iter()
+        .map(|&mode| select(rows, z, mode, m).iter().map(|r| r.errors[0]).collect())
+        .collect();
+    let estimated = bands.iter().flatten().any(|e| e.is_finite());
+    let y_label = if estimated {
+        format!("mean kappa*({}), band: ± estimated error", m.paper_name())
+    } else {
+        format!("mean kappa*({})", m.paper_name())
+    };
     let f = written(
-        plot::curves(
+        plot::curves_with_bands(
             &series,
+            if estimated { &bands } else { &[] },
             &lab.x.label,
-            &format!("mean kappa*({})", m.paper_name()),
+            &y_label,
             &title,
             &markers,
             &ctx.dir.join(stem),
@@ -726,7 +841,9 @@ fn kappa_figure(
 
 /// `<name>.csv`: one row per (point, mode, matrix); the point's columns are
 /// the axes' keys (`R_over_r,l_over_r`, or the varied keys as written),
-/// and `S_error` appears when some S is estimated.
+/// `S_error` appears when some S is estimated, and the means' estimated
+/// errors (`kappa_mean_error`, `kappa_mean_xyt_error`) last when they are
+/// estimated.
 fn write_rows(
     ctx: &Ctx,
     name: &str,
@@ -741,6 +858,10 @@ fn write_rows(
         header.push("S_error");
     }
     header.extend(["kappa_mean", "kappa_mean_xyt", "S_grid", "resolution"]);
+    let errors = rows.iter().any(|r| !r.errors[0].is_nan());
+    if errors {
+        header.extend(["kappa_mean_error", "kappa_mean_xyt_error"]);
+    }
     let mut csv = Csv::new(&header);
     for r in rows {
         let mut cells = vec![num(r.x)];
@@ -757,6 +878,9 @@ fn write_rows(
             num(r.s_grid),
             resolution.to_string(),
         ]);
+        if errors {
+            cells.extend(r.errors.map(num));
+        }
         csv.row(&cells);
     }
     let csv_name = format!("{name}.csv");
@@ -764,18 +888,46 @@ fn write_rows(
     Ok(csv_name)
 }
 
+/// "Abar 3.1e-4 (R/r = 0.25, WM2), ...": the largest estimated error of
+/// the mean kappa* of each matrix and where it is (None when not
+/// estimated).
+fn worst_errors(rows: &[SweepRow], matrices: &[Matrix], axes: &[&Axis]) -> Option<String> {
+    let named = |a: &Axis, v: f64| format!("{} = {v}", axis_text(a));
+    let parts: Vec<String> = matrices
+        .iter()
+        .filter_map(|&m| {
+            let worst = rows
+                .iter()
+                .filter(|r| r.matrix == m && r.errors[0].is_finite())
+                .max_by(|a, b| a.errors[0].total_cmp(&b.errors[0]))?;
+            let at = match axes {
+                [x, z] => format!("{}, {}", named(x, worst.x), named(z, worst.z)),
+                _ => named(axes[0], worst.x),
+            };
+            Some(format!(
+                "{} {:.1e} ({at}, WM{})",
+                m.paper_name(),
+                worst.errors[0],
+                worst.mode.number()
+            ))
+        })
+        .collect();
+    (!parts.is_empty()).then(|| parts.join(", "))
+}
+
 fn run(ctx: &Ctx, common: &Common, s: &Sweep) -> Result<StudyOutput, StudyError> {
     let name = &common.name;
     let resolution = common.map().resolution;
     let modes = s.modes(ctx.design);
-    let matrices: Vec<Matrix> = s.matrices.iter().map(|m| m.0).collect();
+    let matrices = s.matrix_list();
     let (x_axis, z_axis) = s.axes(ctx.design);
     let designs: Vec<(f64, f64, Design)> = s
         .points(ctx.design)
         .into_iter()
         .map(|pt| Ok((pt.0, pt.1, s.design_at(ctx.design, pt)?)))
         .collect::<Result<_, StudyError>>()?;
-    let rows = sweep_rows(ctx, name, &designs, &modes, &matrices, resolution, common.map().samples)?;
+    let plan = s.plan(&designs, &modes, &matrices, common);
+    let rows = plan.rows(ctx, name)?;
     let axes: Vec<&Axis> = std::iter::once(&x_axis).chain(z_axis.as_ref()).collect();
     let intro = match ctx.design.paper() {
         Some(p) if s.vary.is_none() => format!(
@@ -795,6 +947,12 @@ fn run(ctx: &Ctx, common: &Common, s: &Sweep) -> Result<StudyOutput, StudyError>
         report: format!("## {name} (sweep)\n\n{intro}; {resolution}×{resolution} cells per map.\n\n"),
         summary: Vec::new(),
     };
+    if let Some(worst) = worst_errors(&rows, &matrices, &axes) {
+        let [m1, m2] = coarser(resolution).expect("estimated at 6 cells or more");
+        out.report += &format!(
+            "The CSV's kappa_mean_error and kappa_mean_xyt_error are the estimated errors of the means from the (x, y) grid: the larger of |v({resolution}) − v(m)| / ({resolution}/m − 1) for the same mean at m = {m1} and {m2}; an indicator of its order, not a bound (docs/model.md, \"Estimated errors\"). The largest, per matrix: {worst}.\n\n"
+        );
+    }
     if rows.iter().any(|r| r.s_error != 0.0) {
         out.report += &format!(
             "S is not a polygon for these designs: it is estimated to {AREA_TOLERANCE:e} relative (the bound on its error is the CSV's S_error).\n\n"
@@ -849,18 +1007,7 @@ fn run(ctx: &Ctx, common: &Common, s: &Sweep) -> Result<StudyOutput, StudyError>
             }
         })
         .collect();
-    let axes_text: Vec<&str> = axes
-        .iter()
-        .map(|a| {
-            if a.key == "R_over_r" {
-                "R/r"
-            } else if a.key == "l_over_r" {
-                "l/r"
-            } else {
-                a.key.as_str()
-            }
-        })
-        .collect();
+    let axes_text: Vec<&str> = axes.iter().map(|a| axis_text(a)).collect();
     let warnings = if empty.is_empty() {
         Vec::new()
     } else {

@@ -3,10 +3,34 @@
 //! the RDW accuracy of `dexterous_workspace`, and their non-dominated
 //! feasible designs less any that a design evaluated surely beats.
 
+use super::super::design_vary::vary;
+use super::super::figures::{coarser, error_estimate, grid_for, search};
 use super::{Evaluator, FRONT_ACCURACY, Objective, Scored, bits};
+use crate::analysis::grid::Matrix;
+use crate::analysis::maps::kappa_star_maps_for;
 use crate::analysis::pareto::{self, Evaluation, Individual};
 use crate::parallel::Parallelism;
 use std::collections::HashMap;
+
+/// The estimated error of `at`, the kappa_mean of the design of
+/// variables `x` at the evaluator's resolution, from the same mean at the
+/// two coarser resolutions of `global_indices` (NaN below 6 cells or where
+/// a map fails).
+fn kappa_mean_error(ev: &Evaluator, x: &[f64], at: f64) -> f64 {
+    let (Some(ms), Ok(design)) = (coarser(ev.resolution), vary(ev.base, &ev.keys, x)) else {
+        return f64::NAN;
+    };
+    let which = Matrix::ALL.map(|m| m == ev.task.matrix);
+    let mut coarse = Vec::new();
+    for m in ms {
+        let grid = grid_for(&design, None, m);
+        match kappa_star_maps_for(&design, ev.task.mode, grid, &search(ev.samples), ev.par, &|_| {}, which) {
+            Ok(set) => coarse.push((set.mean_kappa_star()[ev.task.matrix.slot()], m)),
+            Err(_) => return f64::NAN,
+        }
+    }
+    error_estimate(at, ev.resolution, &coarse)
+}
 
 /// The front and how it was drawn.
 pub(super) struct Chosen<'a> {
@@ -134,12 +158,17 @@ pub(super) fn choose<'a>(
             .chain(&refined_worst)
             .any(|p| pareto::dominates(p, &up))
     };
-    let front: Vec<(Individual, Scored)> = first
+    let mut front: Vec<(Individual, Scored)> = first
         .into_iter()
         .filter(|&i| evals[i].violation == 0.0)
         .filter(|&i| !refine || !surely_beaten(i))
         .map(|i| (candidates[i].clone(), refined[i].clone()))
         .collect();
+    if ev.needs(Objective::KappaMean) {
+        for (ind, s) in &mut front {
+            s.kappa_mean_error = kappa_mean_error(ev, &ind.x, s.values[Objective::KappaMean.slot()]);
+        }
+    }
     Chosen {
         front,
         candidates: open_count,

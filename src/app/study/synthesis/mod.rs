@@ -22,6 +22,7 @@
 
 mod figures;
 mod front;
+mod out;
 
 use figures::{short, what_goals};
 
@@ -43,7 +44,8 @@ use crate::kinematics::design::Design;
 use crate::kinematics::workspace::{AREA_TOLERANCE, area_estimate, exact_area};
 use crate::plot::{self, Marker, Series};
 use front::Chosen;
-use serde::{Deserialize, Serialize};
+use out::{Fixed2, FrontRow, Out};
+use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap};
 use std::sync::Mutex;
 
@@ -402,6 +404,8 @@ struct Scored {
     rdw_upper: f64,
     /// Whether the RDW search stopped at its box budget.
     rdw_exhausted: bool,
+    /// The estimated error of kappa_mean (front designs only, else NaN).
+    kappa_mean_error: f64,
     failure: Option<String>,
 }
 
@@ -429,6 +433,7 @@ impl Evaluator<'_> {
             values,
             rdw_upper: f64::NAN,
             rdw_exhausted: false,
+            kappa_mean_error: f64::NAN,
             failure: None,
         };
         let design = match vary(self.base, &self.keys, x) {
@@ -573,52 +578,6 @@ impl Evaluator<'_> {
     }
 }
 
-/// One row of the front, as written.
-#[derive(Debug, Clone, Serialize)]
-struct FrontRow {
-    variables: BTreeMap<String, f64>,
-    objectives: BTreeMap<&'static str, f64>,
-    /// The RDW's size lies in [rdw, rdw_upper] (m).
-    rdw_upper: Option<f64>,
-    generation: usize,
-}
-
-#[derive(Serialize)]
-struct Out<'a> {
-    variables: &'a BTreeMap<String, Fixed2>,
-    objectives: &'a [String],
-    constraints: &'a [String],
-    mode: i64,
-    matrix: String,
-    #[serde(rename = "R_is", skip_serializing_if = "Option::is_none")]
-    r_is: Option<&'static str>,
-    kappa_min: f64,
-    theta_range_deg: [f64; 2],
-    centre: [f64; 2],
-    shape: &'static str,
-    population: usize,
-    generations: usize,
-    seed: u64,
-    k: [f64; 3],
-    effort_samples: [usize; 2],
-    search_accuracy: f64,
-    front_accuracy: f64,
-    /// None: the front kept whole.
-    front_size: Option<usize>,
-    /// Designs evaluated that no other surely beats (before the front is
-    /// thinned to `front_size` and recomputed).
-    candidates: usize,
-    resolution: usize,
-    evaluations: usize,
-    infeasible: usize,
-    front: Vec<FrontRow>,
-    /// Indices into `front` (empty with the front).
-    representatives: BTreeMap<&'static str, usize>,
-}
-
-#[derive(Serialize)]
-struct Fixed2([f64; 2]);
-
 fn run(ctx: &Ctx, common: &Common, spec: &Synthesis) -> Result<StudyOutput, StudyError> {
     let name = &common.name;
     let invalid = |e: KeyError| StudyError::Invalid(format!("{}: {}", e.key, e.message));
@@ -704,9 +663,16 @@ fn run(ctx: &Ctx, common: &Common, spec: &Synthesis) -> Result<StudyOutput, Stud
         r
     };
     let hdr: Vec<&str> = header.iter().map(String::as_str).collect();
-    let mut csv = Csv::new(&hdr);
+    let has_err = ev.needs(Objective::KappaMean);
+    let mut csv = Csv::new(&[hdr.as_slice(), if has_err { &["kappa_mean_error"] } else { &[] }].concat());
     for (ind, s) in &front {
-        csv.nums(&row_of(&ind.x, s));
+        csv.nums(
+            &[
+                row_of(&ind.x, s),
+                has_err.then_some(s.kappa_mean_error).into_iter().collect(),
+            ]
+            .concat(),
+        );
     }
     let csv_name = format!("{name}.csv");
     csv.write(&ctx.dir.join(&csv_name))?;
@@ -737,6 +703,7 @@ fn run(ctx: &Ctx, common: &Common, spec: &Synthesis) -> Result<StudyOutput, Stud
                 .map(|o| (o.name(), s.values[o.slot()]))
                 .collect(),
             rdw_upper: has_rdw.then_some(s.rdw_upper),
+            kappa_mean_error: has_err.then_some(s.kappa_mean_error),
             generation: ind.generation,
         })
         .collect();
@@ -864,7 +831,11 @@ fn run(ctx: &Ctx, common: &Common, spec: &Synthesis) -> Result<StudyOutput, Stud
                 .iter()
                 .map(|g| g.obj)
                 .chain(extra.iter().copied())
-                .map(|o| format!("{} = {:.6}", o.name(), s.values[o.slot()]))
+                .map(|o| match o {
+                    Objective::KappaMean if s.kappa_mean_error.is_finite() =>
+                        format!("{} = {:.6} ± {:.1e}", o.name(), s.values[o.slot()], s.kappa_mean_error),
+                    _ => format!("{} = {:.6}", o.name(), s.values[o.slot()]),
+                })
                 .collect::<Vec<_>>()
                 .join(", ")
         );
