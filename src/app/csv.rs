@@ -50,6 +50,25 @@ impl Csv {
         self.text.push('\n');
     }
 
+    /// A row of cells already written as text (not escaped: numbers), then
+    /// of numbers, as [`Csv::nums`] writes them.
+    pub fn prefixed_nums(&mut self, text: &[&str], cells: &[f64]) {
+        debug_assert_eq!(text.len() + cells.len(), self.columns, "CSV row width");
+        for (k, t) in text.iter().enumerate() {
+            if k > 0 {
+                self.text.push(',');
+            }
+            self.text.push_str(t);
+        }
+        for (k, &v) in cells.iter().enumerate() {
+            if k > 0 || !text.is_empty() {
+                self.text.push(',');
+            }
+            push_num(&mut self.text, v);
+        }
+        self.text.push('\n');
+    }
+
     /// Writes the table to `path`.
     pub fn write(&self, path: &Path) -> Result<(), IoError> {
         std::fs::write(path, &self.text).map_err(io(path))

@@ -8,7 +8,7 @@ use crate::analysis::grid::{Grid, KappaMap, Matrix};
 use crate::analysis::maps::{MapSet, Search, kappa_star_maps_for};
 use crate::app::format::{GridDef, MatrixDef, ModeDef};
 use crate::app::keys::MapKeys;
-use crate::app::output::{Csv, IoError, write_json};
+use crate::app::output::{Csv, IoError, num, write_json};
 use crate::kinematics::design::Design;
 use crate::kinematics::mode::WorkingMode;
 use crate::kinematics::workspace::default_box;
@@ -51,12 +51,17 @@ pub(super) fn grid_of(design: &Design, keys: &MapKeys) -> Grid {
 
 /// `x,y,kappa,theta_opt`, one row per cell (NaN where unreachable).
 pub(super) fn write_map_csv(map: &KappaMap, path: &Path) -> Result<(), IoError> {
+    let g = &map.grid;
     let mut csv = Csv::new(&["x", "y", "kappa", "theta_opt"]);
-    for j in 0..map.grid.ny {
-        for i in 0..map.grid.nx {
-            let (x, y) = map.grid.centre(i, j);
-            let k = map.grid.index(i, j);
-            csv.nums(&[x, y, map.kappa[k], map.theta[k]]);
+    // A cell's x depends on its column only and its y on its row: each is
+    // formatted once (the shortest round-trip digits cost ~150 ns a number;
+    // the same text as formatting every cell's own).
+    let xs: Vec<String> = (0..g.nx).map(|i| num(g.centre(i, 0).0)).collect();
+    for j in 0..g.ny {
+        let y = num(g.centre(0, j).1);
+        for (i, x) in xs.iter().enumerate() {
+            let k = g.index(i, j);
+            csv.prefixed_nums(&[x, &y], &[map.kappa[k], map.theta[k]]);
         }
     }
     csv.write(path)
@@ -243,14 +248,23 @@ fn meta(map: &KappaMap) -> MapMeta {
 /// Writes one map: CSV, JSON metadata, PNG and SVG.
 fn write_map(ctx: &Ctx, name: &str, map: &KappaMap) -> Result<Vec<String>, StudyError> {
     let csv = format!("{name}.csv");
-    write_map_csv(map, &ctx.dir.join(&csv))?;
     let json = format!("{name}.json");
-    write_json(&ctx.dir.join(&json), &meta(map))?;
+    // The CSV and JSON on a thread of their own while the PNG and the SVG
+    // are drawn (on two more): the CSV alone is a third of a map's writing.
+    let (tables, plots) = std::thread::scope(|s| {
+        let tables = s.spawn(|| -> Result<(), StudyError> {
+            write_map_csv(map, &ctx.dir.join(&csv))?;
+            write_json(&ctx.dir.join(&json), &meta(map))?;
+            Ok(())
+        });
+        let plots = written(plot::kappa_map(map, &map_title(map), &ctx.dir.join(name)), ctx.dir);
+        // A panic there is a bug: it goes on as the panic it was.
+        let tables = tables.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+        (tables, plots)
+    });
+    tables?;
     let mut files = vec![csv, json];
-    files.extend(written(
-        plot::kappa_map(map, &map_title(map), &ctx.dir.join(name)),
-        ctx.dir,
-    )?);
+    files.extend(plots?);
     Ok(files)
 }
 
