@@ -5,7 +5,7 @@
 use anyhow::anyhow;
 use clap::{Parser, Subcommand};
 use isoloci::analysis::grid::Matrix;
-use isoloci::analysis::maps::{Search, global_indices};
+use isoloci::analysis::maps::{Indices, Search, coarser_resolutions, global_indices, mean_error_estimate};
 use isoloci::app::eval::{Load, evaluate};
 use isoloci::app::format::{AssemblyOut, IndicesDef, MatrixKey, Mode, ser};
 use isoloci::app::keys::{self, ANGLE_LIMIT, MAX_RESOLUTION};
@@ -72,7 +72,7 @@ enum Command {
         json: bool,
     },
     /// Global indices of one matrix and mode: workspace area S, the mean of
-    /// kappa* over S and the mean of kappa over (x, y, theta).
+    /// kappa* over S and the mean of kappa over (x, y, theta), with their estimated errors.
     Indices {
         /// TOML file with a [design] or [mechanism] table (a scenario file works).
         #[arg(long)]
@@ -381,6 +381,19 @@ fn indices(
     };
     let first = at(n)?;
     let second = if convergence { Some(at(2 * n)?) } else { None };
+    // The estimated errors of the means, as the global_indices study
+    // states them (from the same means at two coarser resolutions).
+    let errors = match coarser_resolutions(n) {
+        Some(ms) => {
+            let coarse = [at(ms[0])?, at(ms[1])?];
+            let of = |f: fn(&Indices) -> f64| {
+                let c: Vec<(f64, usize)> = coarse.iter().map(|i| (f(i), i.resolution)).collect();
+                mean_error_estimate(f(&first), n, &c)
+            };
+            Some((ms, of(|i| i.kappa_mean), of(|i| i.kappa_mean_xyt)))
+        }
+        None => None,
+    };
     let s_exact = exact_area(&d);
     // The estimate where S is not a polygon, as the global_indices study.
     let estimate = s_exact.is_none().then(|| {
@@ -403,10 +416,16 @@ fn indices(
             "at": ser::<IndicesDef, _>(&first), "at_double": second.as_ref().map(ser::<IndicesDef, _>),
             "change_kappa_mean": second.map(|s| s.kappa_mean - first.kappa_mean),
             "change_kappa_mean_xyt": second.map(|s| s.kappa_mean_xyt - first.kappa_mean_xyt),
+            "error_estimate": errors.map(|(ms, k, kx)| serde_json::json!({
+                "from_resolutions": ms, "kappa_mean": k, "kappa_mean_xyt": kx,
+            })),
         }))
     } else {
         let s = s_exact.map(|s| (s, None)).or(estimate.map(|e| (e.area, Some(e.error))));
-        print!("{}", text::indices(&d, matrix, mode, s, &first, second.as_ref()));
+        print!(
+            "{}",
+            text::indices(&d, matrix, mode, s, &first, second.as_ref(), errors)
+        );
         Ok(())
     }
 }

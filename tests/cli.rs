@@ -348,6 +348,33 @@ fn indices_reports_the_convergence_check() {
     let change = v["change_kappa_mean"].as_f64().unwrap();
     let direct = v["at_double"]["kappa_mean"].as_f64().unwrap() - v["at"]["kappa_mean"].as_f64().unwrap();
     assert_eq!(change, direct);
+    // The estimated errors are the global_indices study's, to the bit.
+    let scenario = write(
+        dir.path(),
+        "s.toml",
+        &format!(
+            "{DESIGN}\n[[study]]\nname = \"g\"\nkind = \"global_indices\"\nmatrix = \"K\"\nmode = 1\nresolution = 61\n"
+        ),
+    );
+    let out_dir = dir.path().join("out");
+    let run = isoloci()
+        .args([
+            "run",
+            scenario.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let g: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out_dir.join("g.json")).unwrap()).unwrap();
+    assert_eq!(v["error_estimate"]["from_resolutions"], serde_json::json!([31, 41]));
+    for k in ["kappa_mean", "kappa_mean_xyt"] {
+        let e = v["error_estimate"][k].as_f64().unwrap();
+        assert!(e > 0.0 && e.is_finite(), "{k}: {e}");
+        assert_eq!(v["error_estimate"][k], g["error_estimate"][k], "{k}");
+    }
     rejects(
         &["indices", "--design", f, "--matrix", "Q", "--mode", "1"],
         &["--matrix", "A, B or K"],

@@ -886,6 +886,28 @@ impl Indices {
     }
 }
 
+/// The resolutions of the coarser maps of a mean's error estimate
+/// ([`mean_error_estimate`]): about a half and
+/// two thirds of `n` (None below 6 cells).
+pub fn coarser_resolutions(n: usize) -> Option<[usize; 2]> {
+    (n >= 6).then_some([n.div_ceil(2), (2 * n).div_ceil(3)])
+}
+
+/// The estimated error of a grid mean `v_n` at resolution `n` from the same
+/// mean at coarser resolutions `m`: the larger of `|v_n − v_m| / (n/m −
+/// 1)`, what an error `C·h` would give (`docs/model.md`, "Isoconditioning
+/// loci and global indices": an indicator, not a bound; two coarser grids,
+/// because one alone cancels by chance). NaN without a coarser mean.
+pub fn mean_error_estimate(v_n: f64, n: usize, coarse: &[(f64, usize)]) -> f64 {
+    if coarse.is_empty() {
+        return f64::NAN;
+    }
+    coarse
+        .iter()
+        .map(|&(v_m, m)| (v_n - v_m).abs() / (n as f64 / m as f64 - 1.0))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
 /// kappa of each matrix at a fixed orientation `theta` (rad) over the grid.
 pub fn fixed_orientation_maps(
     design: &Design,

@@ -314,6 +314,7 @@ pub fn indices(
     area: Option<(f64, Option<f64>)>,
     first: &Indices,
     second: Option<&Indices>,
+    errors: Option<([usize; 2], f64, f64)>,
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(
@@ -355,6 +356,14 @@ pub fn indices(
             d2.s_grid - first.s_grid,
             d2.kappa_mean - first.kappa_mean,
             d2.kappa_mean_xyt - first.kappa_mean_xyt
+        );
+    }
+    if let Some((ms, k, kx)) = errors {
+        let _ = writeln!(s, "{:<20} {:>12} {:>14.2e} {:>14.2e}", "estimated error", "", k, kx);
+        let _ = writeln!(
+            s,
+            "(of the means at {0}×{0}: the larger of |v({0}) − v(m)| / ({0}/m − 1) for m = {1} and {2}; an indicator of its order, not a bound)",
+            first.resolution, ms[0], ms[1]
         );
     }
     s

@@ -6,6 +6,7 @@
 use super::{Ctx, MapKey, MapNeed, Means, StudyError, StudyOutput, design_tag};
 use crate::analysis::grid::{Grid, KappaMap, Matrix};
 use crate::analysis::maps::{MapSet, Search, kappa_star_maps_for};
+pub(super) use crate::analysis::maps::{coarser_resolutions as coarser, mean_error_estimate as error_estimate};
 use crate::app::format::{GridDef, MatrixDef, ModeDef};
 use crate::app::keys::MapKeys;
 use crate::app::output::{Csv, IoError, num, write_json};
@@ -102,24 +103,6 @@ pub(super) fn star_need(
         which: Matrix::ALL.map(|m| matrices.contains(&m)),
         means_only: false,
     }
-}
-
-/// The resolutions of the error estimates' coarser maps: about a half and
-/// two thirds of `n` (None below 6 cells).
-pub(super) fn coarser(n: usize) -> Option<[usize; 2]> {
-    (n >= 6).then_some([n.div_ceil(2), (2 * n).div_ceil(3)])
-}
-
-/// The estimated error of a grid mean `v_n` at resolution `n` from the same
-/// mean at coarser resolutions `m`: the larger of `|v_n − v_m| / (n/m −
-/// 1)`, what an error `C·h` would give (`docs/model.md`, "Isoconditioning
-/// loci and global indices": an indicator, not a bound; two coarser grids,
-/// because one alone cancels by chance).
-pub(super) fn error_estimate(v_n: f64, n: usize, coarse: &[(f64, usize)]) -> f64 {
-    coarse
-        .iter()
-        .map(|&(v_m, m)| (v_n - v_m).abs() / (n as f64 / m as f64 - 1.0))
-        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// What [`star_means`] asks the run's cache for: the means of `design`'s

@@ -577,14 +577,7 @@ impl SweepPlan<'_> {
                     let coarse = |f: fn(&Means, Matrix) -> f64| -> Vec<(f64, usize)> {
                         means[1..].iter().zip(&ns[1..]).map(|(c, &n)| (f(c, m), n)).collect()
                     };
-                    let err = |f: fn(&Means, Matrix) -> f64| {
-                        let c = coarse(f);
-                        if c.is_empty() {
-                            f64::NAN
-                        } else {
-                            error_estimate(f(&at, m), self.resolution, &c)
-                        }
-                    };
+                    let err = |f: fn(&Means, Matrix) -> f64| error_estimate(f(&at, m), self.resolution, &coarse(f));
                     rows.push(SweepRow {
                         x: *x,
                         z: *z,
