@@ -322,6 +322,15 @@ fn scenario_cases() -> Vec<(&'static str, String, Vec<&'static str>)> {
             vec!["study[1]", "orientations"],
         ),
         (
+            // Within the limit alone, beyond it with its error estimates'
+            // coarser maps: the key to turn off is named.
+            "sweep too costly with its error estimates",
+            format!(
+                "{DESIGN}[[study]]\nname = \"w\"\nkind = \"sweep\"\nR_over_r = [0.25, 4.0, 0.05]\nresolution = 401\n"
+            ),
+            vec!["study[1].error_estimate", "orientations", "error_estimate = false"],
+        ),
+        (
             "sweep too long",
             format!("{DESIGN}[[study]]\nname = \"w\"\nkind = \"sweep\"\nR_over_r = [0.1, 1000.0, 0.001]\n"),
             vec!["study[1].R_over_r", "10 000"],

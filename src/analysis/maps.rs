@@ -897,9 +897,11 @@ pub fn coarser_resolutions(n: usize) -> Option<[usize; 2]> {
 /// mean at coarser resolutions `m`: the larger of `|v_n − v_m| / (n/m −
 /// 1)`, what an error `C·h` would give (`docs/model.md`, "Isoconditioning
 /// loci and global indices": an indicator, not a bound; two coarser grids,
-/// because one alone cancels by chance). NaN without a coarser mean.
+/// because one alone cancels by chance). NaN without a coarser mean, or
+/// where a mean is not finite (an empty workspace at some resolution):
+/// never an estimate from one coarser grid alone.
 pub fn mean_error_estimate(v_n: f64, n: usize, coarse: &[(f64, usize)]) -> f64 {
-    if coarse.is_empty() {
+    if coarse.is_empty() || !v_n.is_finite() || coarse.iter().any(|c| !c.0.is_finite()) {
         return f64::NAN;
     }
     coarse

@@ -23,6 +23,7 @@ use crate::analysis::grid::Matrix;
 use crate::analysis::maps::{MapSet, Search};
 use crate::kinematics::design::Design;
 use crate::kinematics::mode::WorkingMode;
+use std::collections::HashMap;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -141,15 +142,16 @@ impl Means {
 /// The cache of one run.
 #[derive(Debug, Default)]
 pub struct MapCache {
-    /// (study index, key id, request), in study order.
-    plan: Vec<(usize, String, MapNeed)>,
+    /// Per key id, its requests as (study index, request), in study order
+    /// (a sweep's plan holds thousands of keys: lookups are by id).
+    plan: HashMap<String, Vec<(usize, MapNeed)>>,
     /// The study running now.
     current: AtomicUsize,
     /// Sets computed and still needed by a later study, with their key ids.
     kept: Mutex<Vec<(String, MapSet)>>,
     /// Means of sets computed and still needed by a later study, whose
     /// maps no later study needs.
-    kept_means: Mutex<Vec<(String, Means)>>,
+    kept_means: Mutex<HashMap<String, Means>>,
 }
 
 /// Whether a set of `has` holds every matrix of `which`.
@@ -160,14 +162,21 @@ fn covers(has: [bool; 3], which: [bool; 3]) -> bool {
 impl MapCache {
     /// A cache for studies whose requests are `needs[i]` for study i.
     pub fn new(needs: Vec<Vec<MapNeed>>) -> MapCache {
+        let mut plan: HashMap<String, Vec<(usize, MapNeed)>> = HashMap::new();
+        for (i, v) in needs.into_iter().enumerate() {
+            for n in v {
+                plan.entry(n.key.id()).or_default().push((i, n));
+            }
+        }
         MapCache {
-            plan: needs
-                .into_iter()
-                .enumerate()
-                .flat_map(|(i, v)| v.into_iter().map(move |n| (i, n.key.id(), n)))
-                .collect(),
+            plan,
             ..MapCache::default()
         }
+    }
+
+    /// The requests of key `id` (study index, request).
+    fn requests(&self, id: &str) -> &[(usize, MapNeed)] {
+        self.plan.get(id).map_or(&[], Vec::as_slice)
     }
 
     /// Study `index` (0-based) starts: sets no later study needs are
@@ -180,18 +189,18 @@ impl MapCache {
             if self.needed_from(index, &id, false) {
                 kept.push((id, set));
             } else if self.needed_from(index, &id, true) {
-                means.push((id, Means::of(&set, set.which)));
+                means.insert(id, Means::of(&set, set.which));
             }
         }
-        means.retain(|(id, _)| self.needed_from(index, id, true));
+        means.retain(|id, _| self.needed_from(index, id, true));
     }
 
     /// Whether study `from` or a later one plans to ask for the maps of
     /// key `id` (or, with `means_too`, for their maps or their means).
     fn needed_from(&self, from: usize, id: &str, means_too: bool) -> bool {
-        self.plan
+        self.requests(id)
             .iter()
-            .any(|(i, k, n)| *i >= from && k == id && (means_too || !n.means_only))
+            .any(|(i, n)| *i >= from && (means_too || !n.means_only))
     }
 
     /// The kept set of `key`, if it holds every matrix of `which`.
@@ -212,10 +221,7 @@ impl MapCache {
             return Some(Means::of(s, which));
         }
         let means = self.kept_means.lock().unwrap_or_else(|e| e.into_inner());
-        means
-            .iter()
-            .find(|(k, m)| *k == id && covers(m.which, which))
-            .map(|(_, m)| m.only(which))
+        means.get(&id).filter(|m| covers(m.which, which)).map(|m| m.only(which))
     }
 
     /// The matrices to compute for a request of `which` at `key` by the
@@ -224,7 +230,7 @@ impl MapCache {
         let now = self.current.load(Ordering::SeqCst);
         let id = key.id();
         let mut all = which;
-        for (_, _, n) in self.plan.iter().filter(|(i, k, _)| *i > now && *k == id) {
+        for (_, n) in self.requests(&id).iter().filter(|(i, _)| *i > now) {
             (0..3).for_each(|m| all[m] |= n.which[m]);
         }
         all
@@ -269,8 +275,7 @@ impl MapCache {
         let now = self.current.load(Ordering::SeqCst);
         if self.needed_from(now + 1, &id, true) {
             let mut means = self.kept_means.lock().unwrap_or_else(|e| e.into_inner());
-            means.retain(|(k, _)| *k != id);
-            means.push((id, Means::of(set, set.which)));
+            means.insert(id, Means::of(set, set.which));
         }
     }
 }

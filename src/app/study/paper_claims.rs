@@ -289,7 +289,6 @@ impl Judge<'_> {
         ]
     }
 
-    /// The kappa* maps of `mode` on `grid`, with progress.
     /// The three maps of `mode` (from the run's cache when an earlier
     /// study computed them).
     fn maps(&self, grid: Grid, mode: WorkingMode) -> Result<MapSet, StudyError> {

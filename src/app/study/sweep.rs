@@ -15,7 +15,7 @@ use super::paper;
 use super::{Common, Ctx, MapNeed, Means, RunsOn, Shared, Spec, StudyError, StudyOutput, check_family_modes, files};
 use crate::analysis::grid::Matrix;
 use crate::app::format::{MatrixKey, Mode};
-use crate::app::keys::{KeyError, MapRule, OrientationRule, Range, check_map_cost};
+use crate::app::keys::{KeyError, MapRule, OrientationRule, Range, check_map_cost, check_map_cost_of};
 use crate::app::output::{Csv, num};
 use crate::kinematics::design::{Design, DesignParams, Offset, Origin, Shorthand};
 use crate::kinematics::error::DesignError;
@@ -394,11 +394,17 @@ impl Spec for Sweep {
             Some(ms) if self.error_estimate => ms.iter().map(|&m| (m * m) as f64 / (n * n)).sum(),
             _ => 0.0,
         };
-        check_map_cost(
-            common
-                .map()
-                .samples_of(count * self.modes(design).len() as f64 * (1.0 + coarse)),
-        )?;
+        let maps = count * self.modes(design).len() as f64;
+        check_map_cost(common.map().samples_of(maps))?;
+        check_map_cost_of(common.map().samples_of(maps * (1.0 + coarse)), "error_estimate").map_err(|e| {
+            KeyError::new(
+                "error_estimate",
+                format!(
+                    "{} (with the error estimates' coarser maps; error_estimate = false leaves them out)",
+                    e.message
+                ),
+            )
+        })?;
         let key = if self.vary.is_some() { "vary" } else { "R_over_r" };
         for pt in self.points(design) {
             self.design_at(design, pt)
@@ -835,14 +841,16 @@ fn kappa_figure(
 /// `<name>.csv`: one row per (point, mode, matrix); the point's columns are
 /// the axes' keys (`R_over_r,l_over_r`, or the varied keys as written),
 /// `S_error` appears when some S is estimated, and the means' estimated
-/// errors (`kappa_mean_error`, `kappa_mean_xyt_error`) last when they are
-/// estimated.
+/// errors (`kappa_mean_error`, `kappa_mean_xyt_error`) last with
+/// `error_estimate` (NaN where there is no estimate: below 6 cells per
+/// side, or where a mean is NaN).
 fn write_rows(
     ctx: &Ctx,
     name: &str,
     axes: &[&Axis],
     rows: &[SweepRow],
     resolution: usize,
+    errors: bool,
 ) -> Result<String, StudyError> {
     let estimated = rows.iter().any(|r| r.s_error != 0.0);
     let mut header: Vec<&str> = axes.iter().map(|a| a.key.as_str()).collect();
@@ -851,7 +859,6 @@ fn write_rows(
         header.push("S_error");
     }
     header.extend(["kappa_mean", "kappa_mean_xyt", "S_grid", "resolution"]);
-    let errors = rows.iter().any(|r| !r.errors[0].is_nan());
     if errors {
         header.extend(["kappa_mean_error", "kappa_mean_xyt_error"]);
     }
@@ -885,24 +892,34 @@ fn write_rows(
 /// the mean kappa* of each matrix and where it is (None when not
 /// estimated).
 fn worst_errors(rows: &[SweepRow], matrices: &[Matrix], axes: &[&Axis]) -> Option<String> {
-    let named = |a: &Axis, v: f64| format!("{} = {v}", axis_text(a));
+    let named = |a: &Axis, v: f64| format!("{} = {}", axis_text(a), round_12(v));
     let parts: Vec<String> = matrices
         .iter()
         .filter_map(|&m| {
-            let worst = rows
+            let of_m: Vec<&SweepRow> = rows
                 .iter()
                 .filter(|r| r.matrix == m && r.errors[0].is_finite())
-                .max_by(|a, b| a.errors[0].total_cmp(&b.errors[0]))?;
+                .collect();
+            let top = of_m.iter().map(|r| r.errors[0]).fold(f64::NEG_INFINITY, f64::max);
+            if of_m.is_empty() {
+                return None;
+            }
+            if top == 0.0 {
+                return Some(format!("{} 0 (the same mean at every resolution)", m.paper_name()));
+            }
+            // The first design where it is largest, with every mode that
+            // has it there (B's maps are the same in WM1 and WM2).
+            let first = of_m.iter().find(|r| r.errors[0] == top)?;
+            let modes: Vec<String> = of_m
+                .iter()
+                .filter(|r| r.errors[0] == top && r.x == first.x && (r.z == first.z || r.z.is_nan()))
+                .map(|r| format!("WM{}", r.mode.number()))
+                .collect();
             let at = match axes {
-                [x, z] => format!("{}, {}", named(x, worst.x), named(z, worst.z)),
-                _ => named(axes[0], worst.x),
+                [x, z] => format!("{}, {}", named(x, first.x), named(z, first.z)),
+                _ => named(axes[0], first.x),
             };
-            Some(format!(
-                "{} {:.1e} ({at}, WM{})",
-                m.paper_name(),
-                worst.errors[0],
-                worst.mode.number()
-            ))
+            Some(format!("{} {top:.1e} ({at}, {})", m.paper_name(), modes.join(", ")))
         })
         .collect();
     (!parts.is_empty()).then(|| parts.join(", "))
@@ -936,15 +953,22 @@ fn run(ctx: &Ctx, common: &Common, s: &Sweep) -> Result<StudyOutput, StudyError>
         ),
     };
     let mut out = Written {
-        files: vec![write_rows(ctx, name, &axes, &rows, resolution)?],
+        files: vec![write_rows(ctx, name, &axes, &rows, resolution, s.error_estimate)?],
         report: format!("## {name} (sweep)\n\n{intro}; {resolution}×{resolution} cells per map.\n\n"),
         summary: Vec::new(),
     };
-    if let Some(worst) = worst_errors(&rows, &matrices, &axes) {
-        let [m1, m2] = coarser(resolution).expect("estimated at 6 cells or more");
-        out.report += &format!(
-            "The CSV's kappa_mean_error and kappa_mean_xyt_error are the estimated errors of the means from the (x, y) grid: the larger of |v({resolution}) − v(m)| / ({resolution}/m − 1) for the same mean at m = {m1} and {m2}; an indicator of its order, not a bound (docs/model.md, \"Estimated errors\"). The largest, per matrix: {worst}.\n\n"
-        );
+    let mut warnings = Vec::new();
+    match (s.error_estimate, coarser(resolution)) {
+        (true, Some([m1, m2])) => {
+            let worst = worst_errors(&rows, &matrices, &axes).unwrap_or_else(|| "none (no mean is finite)".to_string());
+            out.report += &format!(
+                "The CSV's kappa_mean_error and kappa_mean_xyt_error are the estimated errors of the means from the (x, y) grid: the larger of |v({resolution}) − v(m)| / ({resolution}/m − 1) for the same mean at m = {m1} and {m2}, NaN where a mean is NaN; an indicator of its order, not a bound, nor a confidence interval (the band about each curve is the same estimate), and kappa_mean_xyt_error leaves out the orientation scan's own error (docs/model.md, \"Estimated errors\"). The largest, per matrix: {worst}.\n\n"
+            );
+        }
+        (true, None) => warnings.push(format!(
+            "error_estimate: no estimate below 6 cells per side (resolution = {resolution}): the error columns are NaN"
+        )),
+        (false, _) => {}
     }
     if rows.iter().any(|r| r.s_error != 0.0) {
         out.report += &format!(
@@ -1001,15 +1025,13 @@ fn run(ctx: &Ctx, common: &Common, s: &Sweep) -> Result<StudyOutput, StudyError>
         })
         .collect();
     let axes_text: Vec<&str> = axes.iter().map(|a| axis_text(a)).collect();
-    let warnings = if empty.is_empty() {
-        Vec::new()
-    } else {
-        vec![format!(
+    if !empty.is_empty() {
+        warnings.push(format!(
             "no reachable cell (empty workspace) at {} = {}: the mean conditioning there is undefined (NaN)",
             axes_text.join(" / "),
             empty.join(", ")
-        )]
-    };
+        ));
+    }
     Ok(StudyOutput {
         agreement: Vec::new(),
         warnings,

@@ -359,6 +359,9 @@ impl Spec for Synthesis {
         if Objective::ALL.into_iter().any(|o| o.needs_rdw() && needs(o)) {
             v.push("rdw_upper".into());
         }
+        if needs(Objective::KappaMean) {
+            v.push("kappa_mean_error".into());
+        }
         v
     }
 
