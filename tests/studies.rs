@@ -227,15 +227,17 @@ resolution = 23
 
 #[test]
 fn studies_sharing_a_map_write_what_each_writes_alone() {
-    // Six studies over one grid (two kappa_map, panels of both modes, the
-    // global indices at the map's resolution, a map of another grid): the
+    // Eight studies over one grid (three kappa_map, panels of both modes,
+    // the global indices at the map's resolution, a map of another grid,
+    // two sweeps): the
     // run computes each (mode, grid) once for every matrix asked, and each
     // study's files must be byte for byte those of the study run alone.
     // (A kappa_map's box makes its grid; the indices use the default box,
     // so `shared` below shares with them through the default box too.)
-    // The sweep and the claims read only means: the sweep's design at
-    // R/r = 2 is the indices' (and its error estimates' coarser grids are
-    // theirs), and the claims' sweep is the sweep's.
+    // The sweeps read only means: the sweep's design at R/r = 2 is the
+    // indices' (and its error estimates' coarser grids are theirs). (That
+    // the sharing happens is `studies_of_a_run_are_served_what_earlier_ones_
+    // computed`, with the claims.)
     let studies = [
         "name = \"a1\"\nkind = \"kappa_map\"\nmatrix = \"A\"\nmode = 1\nresolution = 17",
         "name = \"k1\"\nkind = \"kappa_map\"\nmatrix = \"K\"\nmode = 1\nresolution = 17",
@@ -288,6 +290,48 @@ fn studies_sharing_a_map_write_what_each_writes_alone() {
     // Without estimates, no error columns.
     let (h, _) = csv(&together.join("sw_b.csv"));
     assert!(!h.iter().any(|c| c.ends_with("_error")), "{h:?}");
+}
+
+/// The sharing happens: a sweep, then the paper's claims over the same
+/// R/r, the global indices of the sweep's design at R/r = 2 first. Counted
+/// in `summary.json`: the sweep takes its R/r = 2 means in WM2 (at n and
+/// the two coarser grids) from the indices, and the claims take the means
+/// of their circumradius sweep (2 designs × 2 modes) and their two maps
+/// from the studies before; nothing of the inradius reading is shared.
+#[test]
+fn studies_of_a_run_are_served_what_earlier_ones_computed() {
+    let text = format!(
+        "{DESIGN}
+[[study]]
+name = \"gi\"
+kind = \"global_indices\"
+matrix = \"K\"
+mode = 2
+resolution = 17
+
+[[study]]
+name = \"sw\"
+kind = \"sweep\"
+R_over_r = [1.0, 2.0, 1.0]
+resolution = 17
+
+[[study]]
+name = \"cl\"
+kind = \"paper_claims\"
+R_over_r = [1.0, 2.0, 1.0]
+resolution = 17
+"
+    );
+    let (_d, _out, summary) = run(&text);
+    let sets = |k: usize| summary["studies"][k]["kappa_star_sets"].clone();
+    let counts = |c: u64, f: u64| serde_json::json!({"computed": c, "from_cache": f});
+    // Indices: n, and the two coarser grids.
+    assert_eq!(sets(0), counts(3, 0));
+    // Sweep: 2 designs × 2 modes × 3 grids, 3 of them the indices'.
+    assert_eq!(sets(1), counts(9, 3));
+    // Claims: per reading 2 maps and 2 × 2 sweep means (and the 2n checks):
+    // the circumradius ones all served.
+    assert_eq!(sets(2)["from_cache"], 6, "{}", sets(2));
 }
 
 /// The estimated error beside each mean of `global_indices` (the larger of

@@ -5,7 +5,7 @@
 use crate::app::output::{IoError, OutputError, Refused, Staging, write_json};
 use crate::app::progress::Progress;
 use crate::app::scenario::{DesignTable, Scenario};
-use crate::app::study::{Ctx, MapCache, StudyError, StudyOutput, run_study};
+use crate::app::study::{Ctx, MapCache, SetCounts, StudyError, StudyOutput, run_study};
 use crate::parallel::Parallelism;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -23,6 +23,10 @@ pub struct StudyRecord {
     pub design: Option<String>,
     /// Wall time (s).
     pub seconds: f64,
+    /// The kappa* sets it computed and those it was served from the run's
+    /// cache (absent for a study without kappa* maps).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kappa_star_sets: Option<SetCounts>,
     /// What it wrote and found.
     #[serde(flatten)]
     pub output: StudyOutput,
@@ -161,6 +165,7 @@ pub fn run(
             kind: spec.kind().to_string(),
             design: spec.common().design_name.clone(),
             seconds: t0.elapsed().as_secs_f64(),
+            kappa_star_sets: Some(maps.counts()).filter(|c| c.computed + c.from_cache > 0),
             output,
         });
     }

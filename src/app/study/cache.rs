@@ -51,7 +51,7 @@ impl PartialEq for MapKey {
 
 impl MapKey {
     /// The key's identity: its `Debug` form (made once per lookup; a
-    /// sweep's plan holds hundreds of keys).
+    /// sweep's plan holds thousands of keys).
     fn id(&self) -> String {
         format!("{self:?}")
     }
@@ -142,9 +142,10 @@ impl Means {
 /// The cache of one run.
 #[derive(Debug, Default)]
 pub struct MapCache {
-    /// Per key id, its requests as (study index, request), in study order
-    /// (a sweep's plan holds thousands of keys: lookups are by id).
-    plan: HashMap<String, Vec<(usize, MapNeed)>>,
+    /// Per key id, its requests in study order (a sweep's plan holds
+    /// thousands of keys: lookups are by id, and a request is kept as a
+    /// few flags, not its key).
+    plan: HashMap<String, Vec<Request>>,
     /// The study running now.
     current: AtomicUsize,
     /// Sets computed and still needed by a later study, with their key ids.
@@ -152,6 +153,29 @@ pub struct MapCache {
     /// Means of sets computed and still needed by a later study, whose
     /// maps no later study needs.
     kept_means: Mutex<HashMap<String, Means>>,
+    /// Sets the current study computed, and those it was served from the
+    /// cache (maps or means).
+    computed: AtomicUsize,
+    served: AtomicUsize,
+}
+
+/// How many kappa* sets (one design, mode, grid and search each) a study
+/// computed and how many it was served from the run's cache.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct SetCounts {
+    /// Computed by the study (for it and for later studies).
+    pub computed: usize,
+    /// Served from what an earlier study computed.
+    pub from_cache: usize,
+}
+
+/// One planned request of a key: by which study, for which matrices, maps
+/// or means only.
+#[derive(Debug, Clone, Copy)]
+struct Request {
+    study: usize,
+    which: [bool; 3],
+    means_only: bool,
 }
 
 /// Whether a set of `has` holds every matrix of `which`.
@@ -162,10 +186,14 @@ fn covers(has: [bool; 3], which: [bool; 3]) -> bool {
 impl MapCache {
     /// A cache for studies whose requests are `needs[i]` for study i.
     pub fn new(needs: Vec<Vec<MapNeed>>) -> MapCache {
-        let mut plan: HashMap<String, Vec<(usize, MapNeed)>> = HashMap::new();
-        for (i, v) in needs.into_iter().enumerate() {
+        let mut plan: HashMap<String, Vec<Request>> = HashMap::new();
+        for (study, v) in needs.into_iter().enumerate() {
             for n in v {
-                plan.entry(n.key.id()).or_default().push((i, n));
+                plan.entry(n.key.id()).or_default().push(Request {
+                    study,
+                    which: n.which,
+                    means_only: n.means_only,
+                });
             }
         }
         MapCache {
@@ -174,8 +202,23 @@ impl MapCache {
         }
     }
 
-    /// The requests of key `id` (study index, request).
-    fn requests(&self, id: &str) -> &[(usize, MapNeed)] {
+    /// Counts a set the current study computed (`served` false) or was
+    /// served from the cache.
+    pub fn count(&self, served: bool) {
+        let c = if served { &self.served } else { &self.computed };
+        c.fetch_add(1, Ordering::SeqCst);
+    }
+
+    /// What the current study computed and was served so far.
+    pub fn counts(&self) -> SetCounts {
+        SetCounts {
+            computed: self.computed.load(Ordering::SeqCst),
+            from_cache: self.served.load(Ordering::SeqCst),
+        }
+    }
+
+    /// The requests of key `id`.
+    fn requests(&self, id: &str) -> &[Request] {
         self.plan.get(id).map_or(&[], Vec::as_slice)
     }
 
@@ -183,6 +226,8 @@ impl MapCache {
     /// dropped, and those whose means only are needed give way to them.
     pub fn enter(&self, index: usize) {
         self.current.store(index, Ordering::SeqCst);
+        self.computed.store(0, Ordering::SeqCst);
+        self.served.store(0, Ordering::SeqCst);
         let mut kept = self.kept.lock().unwrap_or_else(|e| e.into_inner());
         let mut means = self.kept_means.lock().unwrap_or_else(|e| e.into_inner());
         for (id, set) in std::mem::take(&mut *kept) {
@@ -200,7 +245,7 @@ impl MapCache {
     fn needed_from(&self, from: usize, id: &str, means_too: bool) -> bool {
         self.requests(id)
             .iter()
-            .any(|(i, n)| *i >= from && (means_too || !n.means_only))
+            .any(|r| r.study >= from && (means_too || !r.means_only))
     }
 
     /// The kept set of `key`, if it holds every matrix of `which`.
@@ -230,8 +275,8 @@ impl MapCache {
         let now = self.current.load(Ordering::SeqCst);
         let id = key.id();
         let mut all = which;
-        for (_, n) in self.requests(&id).iter().filter(|(i, _)| *i > now) {
-            (0..3).for_each(|m| all[m] |= n.which[m]);
+        for r in self.requests(&id).iter().filter(|r| r.study > now) {
+            (0..3).for_each(|m| all[m] |= r.which[m]);
         }
         all
     }

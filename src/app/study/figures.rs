@@ -136,9 +136,11 @@ pub(super) fn star_means(
 ) -> Result<Means, StudyError> {
     let MapNeed { key, which, .. } = means_need(design, mode, n, matrices, samples);
     if let Some(m) = ctx.maps.get_means(&key, which) {
+        ctx.maps.count(true);
         advance(key.grid.len());
         return Ok(m);
     }
+    ctx.maps.count(false);
     let set = kappa_star_maps_for(
         design,
         mode,
@@ -166,10 +168,12 @@ pub(super) fn star_map(
     let MapNeed { key, which, .. } = star_need(ctx.design, mode, grid, matrices, samples);
     ctx.progress.start(label, grid.len() as u64);
     if let Some(set) = ctx.maps.get(&key, which) {
+        ctx.maps.count(true);
         ctx.progress.advance(grid.len() as u64);
         ctx.progress.finish();
         return Ok(set);
     }
+    ctx.maps.count(false);
     let set = kappa_star_maps_for(
         ctx.design,
         mode,

@@ -36,7 +36,7 @@ mod sweep;
 mod synthesis;
 mod workspace;
 
-pub use cache::{MapCache, MapKey, MapNeed, Means};
+pub use cache::{MapCache, MapKey, MapNeed, Means, SetCounts};
 
 use crate::app::format::Reading;
 use crate::app::keys::{Fixed, KeyError, MapKeys, MapRule, OrientationRule, orientation};
