@@ -33,6 +33,7 @@ mod sim_trajectory;
 mod singularity_approach;
 mod singularity_loci;
 mod sweep;
+mod sweep_rows;
 mod synthesis;
 mod workspace;
 
