@@ -84,8 +84,9 @@ impl Spec for PaperClaims {
         files(&common.name, &["json", "md"])
     }
 
-    /// The means of its two sweeps (one per reading), which a `sweep`
-    /// study of the same run may already have computed.
+    /// Per reading, its WM1 and WM2 maps and the means of its sweep, which
+    /// earlier studies of the run (a `sweep`, `global_indices`) may already
+    /// have computed.
     fn map_needs(&self, common: &Common) -> Vec<MapNeed> {
         let mut out = Vec::new();
         for reading in [RReading::Circumradius, RReading::Inradius] {
