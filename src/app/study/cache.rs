@@ -96,21 +96,25 @@ impl Means {
     /// The means of `set`'s matrices `which` (each computed by `set`), as
     /// `set.only(which)` would give them.
     pub fn of(set: &MapSet, which: [bool; 3]) -> Means {
-        let (star, xyt) = (set.mean_kappa_star(), set.mean_kappa_xyt());
-        let pick = |v: [f64; 3]| std::array::from_fn(|m| if which[m] { v[m] } else { f64::NAN });
+        Means::all(set).only(which)
+    }
+
+    /// The means of every matrix `set` computed (each matrix's means are
+    /// its own, so picking some of them is computing those alone).
+    fn all(set: &MapSet) -> Means {
         let s_grid_of = std::array::from_fn(|b| {
             let sub = [b & 1 != 0, b & 2 != 0, b & 4 != 0];
-            if b & !mask(which) == 0 {
+            if b & !mask(set.which) == 0 {
                 set.grid_area_of(sub)
             } else {
                 f64::NAN
             }
         });
         Means {
-            which,
-            kappa_star: pick(star),
-            kappa_xyt: pick(xyt),
-            s_grid: s_grid_of[mask(which)],
+            which: set.which,
+            kappa_star: set.mean_kappa_star(),
+            kappa_xyt: set.mean_kappa_xyt(),
+            s_grid: s_grid_of[mask(set.which)],
             s_grid_of,
         }
     }
@@ -234,7 +238,7 @@ impl MapCache {
             if self.needed_from(index, &id, false) {
                 kept.push((id, set));
             } else if self.needed_from(index, &id, true) {
-                means.insert(id, Means::of(&set, set.which));
+                means.insert(id, Means::all(&set));
             }
         }
         means.retain(|id, _| self.needed_from(index, id, true));
@@ -293,10 +297,15 @@ impl MapCache {
             return set.into_only(which);
         }
         let asked = set.only(which);
+        self.keep_set(id, set);
+        asked
+    }
+
+    /// Keeps the whole `set` (key `id`), in place of an earlier one.
+    fn keep_set(&self, id: String, set: MapSet) {
         let mut kept = self.kept.lock().unwrap_or_else(|e| e.into_inner());
         kept.retain(|(k, _)| *k != id);
         kept.push((id, set));
-        asked
     }
 
     /// [`MapCache::keep`] for a request of the means only: the means of
@@ -306,9 +315,7 @@ impl MapCache {
         let now = self.current.load(Ordering::SeqCst);
         let id = key.id();
         if self.needed_from(now + 1, &id, false) {
-            let mut kept = self.kept.lock().unwrap_or_else(|e| e.into_inner());
-            kept.retain(|(k, _)| *k != id);
-            kept.push((id, set));
+            self.keep_set(id, set);
         } else {
             self.keep_means(id, &set);
         }
@@ -320,7 +327,7 @@ impl MapCache {
         let now = self.current.load(Ordering::SeqCst);
         if self.needed_from(now + 1, &id, true) {
             let mut means = self.kept_means.lock().unwrap_or_else(|e| e.into_inner());
-            means.insert(id, Means::of(set, set.which));
+            means.insert(id, Means::all(set));
         }
     }
 }
