@@ -14,6 +14,14 @@ for the time. The grid is read from one of isoloci's map CSVs when given
 (the same cell centres, so the maps can be compared), else it is the
 bounding box of a coarse scan of the workspace.
 
+It is written for speed, as a NumPy user who cares would write it: every
+array is (points, orientation samples), one elementwise operation per term
+of the closed form (no einsum, no stacked axes), the (x, y)-free factors
+tabulated once per orientation sample, only the points reachable at some
+sample computed, 2048 points at a time. An earlier version, with einsum
+over stacked (points, samples, legs, 2) arrays, gave the same maps (to
+1e-11) four to five times slower.
+
 Needs Python 3 and numpy (not a dependency of isoloci). Run, from the
 repository's root:
 
@@ -38,50 +46,78 @@ c = d * n
 L = np.sqrt(2.0) * r  # the characteristic length of the paper's design
 
 
-def kappas(X, Y, T, signs):
-    """kappa of Abar, B, Kbar at every (x, y) of X, Y and theta of T; -1
-    where unreachable."""
-    P = np.stack([X, Y], axis=-1)[..., None, None, :]  # (..., 1, 1, 2)
-    u = np.stack([np.cos(T[:, None] + alpha[None, :]), np.sin(T[:, None] + alpha[None, :])], axis=-1)  # (nt, 3, 2)
-    B = P + r * u  # (..., nt, 3, 2)
-    rel = B - c
-    h = np.einsum("...ij,ij->...i", rel, n)
-    ok = np.all(np.abs(h) <= l, axis=-1)
-    m = np.asarray(signs, dtype=float) * np.sqrt(np.clip(l * l - h * h, 0, None))
-    lv = h[..., None] * n + m[..., None] * e  # leg vectors l_i = h n + m e
-    q = P - B  # p - b_i
-    k = lv[..., 0] * q[..., 1] - lv[..., 1] * q[..., 0]  # cross(l_i, p - b_i)
-    A = np.concatenate([lv, (k / L)[..., None]], axis=-1)  # rows of Abar
-    ka = kappa3(A)
-    am = np.abs(m)
-    kb = am.min(-1) / np.maximum(am.max(-1), 1e-300)
+def leg_tables(T):
+    """Per leg i and orientation sample t, what does not depend on (x, y):
+    r u_i.n_i, and the two factors of k_i = cross(l_i, p - b_i) = h_i P_i +
+    m_i Q_i (with l_i = h_i n_i + m_i e_i and p - b_i = -r u_i)."""
+    ux = np.cos(T[:, None] + alpha[None, :])  # (nt, 3)
+    uy = np.sin(T[:, None] + alpha[None, :])
+    run = r * (ux * n[:, 0] + uy * n[:, 1])
+    Pk = r * (n[:, 1] * ux - n[:, 0] * uy)
+    Qk = r * (e[:, 1] * ux - e[:, 0] * uy)
+    return run.T.copy(), Pk.T.copy(), Qk.T.copy()  # (3, nt) each
+
+
+def kappas(x, y, tables, signs):
+    """kappa of Abar, B, Kbar at the points (x, y) (1-D arrays) and every
+    orientation sample (columns); -1 where unreachable. Every array is
+    (points, samples): one elementwise operation per term, no einsum, no
+    stacked axes."""
+    run, Pk, Qk = tables
+    hs = [(x * n[i, 0] + y * n[i, 1] - d)[:, None] + run[i][None, :] for i in range(3)]
+    ok = (np.abs(hs[0]) <= l) & (np.abs(hs[1]) <= l) & (np.abs(hs[2]) <= l)
+    # Only the points reachable at some sample are computed.
+    rows = ok.any(axis=1)
+    full = [np.full(ok.shape, -1.0) for _ in range(3)]
+    if not rows.any():
+        return full
+    ok = ok[rows]
+    G = [0.0] * 6  # Gram matrix of Abar: 00, 01, 02, 11, 12, 22
+    H = [0.0] * 6  # of Kbar (rows of Abar over m_i)
+    am = []
+    for i in range(3):
+        h = hs[i][rows]
+        mm = np.sqrt(np.maximum(l * l - h * h, 0.0))
+        am.append(mm)
+        m = signs[i] * mm
+        a0 = h * n[i, 0] + m * e[i, 0]
+        a1 = h * n[i, 1] + m * e[i, 1]
+        a2 = (h * Pk[i][None, :] + m * Qk[i][None, :]) * (1.0 / L)
+        terms = (a0 * a0, a0 * a1, a0 * a2, a1 * a1, a1 * a2, a2 * a2)
+        # 1/m_i^2 is inf at a serial singularity (m_i = 0): Kbar's Gram
+        # entries are then inf or NaN and its kappa 0, as in isoloci.
+        with np.errstate(divide="ignore", invalid="ignore"):
+            w = 1.0 / (mm * mm)
+            for g in range(6):
+                G[g] = G[g] + terms[g]
+                H[g] = H[g] + terms[g] * w
+    ka = kappa3(G)
+    kb = np.minimum(np.minimum(am[0], am[1]), am[2])
     with np.errstate(divide="ignore", invalid="ignore"):
-        K = np.nan_to_num(A / m[..., None])
-    kk = kappa3(K)
-    return [np.where(ok, v, -1.0) for v in (ka, kb, kk)]
+        kb = kb / np.maximum(np.maximum(am[0], am[1]), am[2])
+    kk = kappa3(H)
+    for f, v in zip(full, (ka, kb, kk)):
+        f[rows] = np.where(ok, np.nan_to_num(v), -1.0)
+    return full
 
 
-def kappa3(M):
-    """sigma_min / sigma_max of 3x3 matrices (last two axes), in closed
-    form: the eigenvalues of M^T M by the trigonometric formula (what a
+def kappa3(G):
+    """sigma_min / sigma_max of 3x3 matrices from their Gram matrices (the
+    six entries G00, G01, G02, G11, G12, G22, arrays), in closed form: the
+    eigenvalues of a symmetric 3x3 by the trigonometric formula (what a
     NumPy user writes for speed; np.linalg.svd is ~20 times slower here)."""
-    G = np.einsum("...ki,...kj->...ij", M, M)
-    q = (G[..., 0, 0] + G[..., 1, 1] + G[..., 2, 2]) / 3
-    off = G[..., 0, 1] ** 2 + G[..., 0, 2] ** 2 + G[..., 1, 2] ** 2
-    b00, b11, b22 = G[..., 0, 0] - q, G[..., 1, 1] - q, G[..., 2, 2] - q
-    p = np.sqrt((b00**2 + b11**2 + b22**2 + 2 * off) / 6)
-    det_b = (
-        b00 * (b11 * b22 - G[..., 1, 2] ** 2)
-        - G[..., 0, 1] * (G[..., 0, 1] * b22 - G[..., 1, 2] * G[..., 0, 2])
-        + G[..., 0, 2] * (G[..., 0, 1] * G[..., 1, 2] - b11 * G[..., 0, 2])
-    )
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rr = np.clip(np.nan_to_num(det_b / (2 * p**3)), -1, 1)
-    phi = np.arccos(rr) / 3
-    lmax = q + 2 * p * np.cos(phi)
-    lmin = q + 2 * p * np.cos(phi + 2 * np.pi / 3)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.nan_to_num(np.sqrt(np.clip(lmin, 0, None) / lmax))
+    g00, g01, g02, g11, g12, g22 = G
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        q = (g00 + g11 + g22) / 3
+        b00, b11, b22 = g00 - q, g11 - q, g22 - q
+        off = g01 * g01 + g02 * g02 + g12 * g12
+        p = np.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2 * off) / 6)
+        det_b = b00 * (b11 * b22 - g12 * g12) - g01 * (g01 * b22 - g12 * g02) + g02 * (g01 * g12 - b11 * g02)
+        rr = np.clip(np.nan_to_num(det_b / (2 * p * p * p)), -1, 1)
+        phi = np.arccos(rr) / 3
+        lmax = q + 2 * p * np.cos(phi)
+        lmin = q + 2 * p * np.cos(phi + 2 * np.pi / 3)
+        return np.sqrt(np.maximum(lmin, 0) / lmax)
 
 
 def grid(like):
@@ -93,25 +129,28 @@ def grid(like):
     reach = d + l + r
     g = np.linspace(-reach, reach, 161)
     X, Y = np.meshgrid(g, g)
-    ok = kappas(X, Y, np.linspace(-np.pi, np.pi, 36, endpoint=False), (-1, -1, -1))[1].max(-1) >= 0
+    tables = leg_tables(np.linspace(-np.pi, np.pi, 36, endpoint=False))
+    ok = (kappas(X.ravel(), Y.ravel(), tables, (-1, -1, -1))[1].max(-1) >= 0).reshape(X.shape)
     x0, x1, y0, y1 = X[ok].min(), X[ok].max(), Y[ok].min(), Y[ok].max()
     h = (x1 - x0) / 201, (y1 - y0) / 201
     return x0 + (np.arange(201) + 0.5) * h[0], y0 + (np.arange(201) + 0.5) * h[1]
 
 
-def maps(signs, xs, ys, nt=360, rows=8):
+def maps(signs, xs, ys, nt=360, chunk=2048):
     T = np.linspace(-np.pi, np.pi, nt, endpoint=False)
+    tables = leg_tables(T)
     X, Y = np.meshgrid(xs, ys)
-    out = [(np.full(X.shape, np.nan), np.full(X.shape, np.nan)) for _ in range(3)]
-    # A few grid rows at a time: the (rows, nx, nt, 3, 3) arrays stay small.
-    for j in range(0, len(ys), rows):
-        ks = kappas(X[j : j + rows], Y[j : j + rows], T, signs)
+    x, y = X.ravel(), Y.ravel()
+    out = [(np.full(x.shape, np.nan), np.full(x.shape, np.nan)) for _ in range(3)]
+    # chunk points at a time: the (chunk, nt) arrays stay in the cache.
+    for j in range(0, len(x), chunk):
+        ks = kappas(x[j : j + chunk], y[j : j + chunk], tables, signs)
         for (kap, th), v in zip(out, ks):
             best = v.argmax(-1)
-            val = np.take_along_axis(v, best[..., None], -1)[..., 0]
-            kap[j : j + rows] = np.where(val >= 0, val, np.nan)
-            th[j : j + rows] = np.where(val >= 0, T[best], np.nan)
-    return X, Y, out
+            val = v[np.arange(len(best)), best]
+            kap[j : j + chunk] = np.where(val >= 0, val, np.nan)
+            th[j : j + chunk] = np.where(val >= 0, T[best], np.nan)
+    return X, Y, [(k.reshape(X.shape), t.reshape(X.shape)) for k, t in out]
 
 
 def main():
