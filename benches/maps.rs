@@ -16,6 +16,10 @@
 //! - 2026-12-20, a busier machine, old and new builds alternating: figure set
 //!   1.58–1.98 s (a443d81, target-cpu=native) and 1.33–1.46 s (run-time
 //!   dispatch, AVX-512 here); end to end 1.96 s.
+//! - 2026-12-21, alternating with a443d81 (target-cpu=native): figure set
+//!   1.24–1.28 s (a443d81) and 1.12–1.15 s (this build, with the probes of
+//!   the cells near the top and the exact-area boundary cells, which the
+//!   old build did not have).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use isoloci::analysis::grid::Grid;

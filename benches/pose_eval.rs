@@ -7,6 +7,9 @@
 //! - 2026-12-20, a busier machine, alternating with the old build: old paired
 //!   (target-cpu=native) 3.8–4.7 M/s; batch 4.9–5.1 M/s on AVX-512,
 //!   3.8–4.0 on AVX2+FMA, 1.5–1.7 on the baseline (libm fma).
+//! - 2026-12-21, alternating with the old build: old paired 5.4–5.6 M/s;
+//!   batch 6.5–7.1 M/s on AVX-512, 5.0–5.5 on AVX2+FMA, 2.1–2.3 on the
+//!   baseline.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use isoloci::cpu::Isa;

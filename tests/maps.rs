@@ -462,3 +462,62 @@ fn the_area_weighted_mean_kappa_star_is_closer_to_the_fine_grid_than_the_plain_m
         }
     }
 }
+
+#[test]
+fn the_sub_sampled_mean_kappa_star_of_a_3_rpr_is_closer_to_the_fine_grid_than_the_plain_mean() {
+    // A 3-RPR's workspace ends where a leg reaches the end of its stroke:
+    // nothing is singular there, kappa* is smooth up to the boundary, and
+    // what the plain mean gets wrong is the area of the boundary cells
+    // (whole or nothing). Each cut cell sub-sampled 8×8 and evaluated at
+    // the centroid of its reachable samples (`analysis::edges`) against
+    // the plain mean, each at 51² against itself at 204².
+    // Measured (2026-12-21): Abar and Kbar 4.4e-4 against 2.2e-3
+    // (symmetric), 1.0e-4 against 2.4e-3 (asymmetric); at 101² against
+    // 404², 1.4e-4 against 2.8e-4 and 1.8e-6 against 5.2e-4. kappa(B) of a
+    // 3-RPR is 1 everywhere.
+    // (The same rule on the 3-PRR and 3-RRR, whose boundary is a serial
+    // singularity, was 2 to 4 times further off than the plain mean for
+    // B and Kbar; they keep the plain mean: docs/model.md.)
+    let par = Parallelism::all_cores().unwrap();
+    let plain = |set: &MapSet, s: usize| {
+        let v: Vec<f64> = set.maps[s].kappa.iter().copied().filter(|k| k.is_finite()).collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    for (name, d) in [
+        ("symmetric RPR", designs::symmetric_rpr()),
+        ("asymmetric RPR", designs::asymmetric_rpr()),
+    ] {
+        let mode = d.modes()[0];
+        let [x0, x1, y0, y1] = default_box(&d);
+        let at = |n| {
+            kappa_star_maps(
+                &d,
+                mode,
+                Grid::new(x0, x1, y0, y1, n, n),
+                &Search::default(),
+                &par,
+                &|_| {},
+            )
+            .unwrap()
+        };
+        let (coarse, fine) = (at(51), at(204));
+        assert!(
+            coarse.edges.as_ref().is_some_and(|e| e.len() > 100),
+            "{name}: the sub-sampled boundary cells"
+        );
+        for s in [0, 2] {
+            let (c, f) = (coarse.mean_kappa_star()[s], fine.mean_kappa_star()[s]);
+            let plain_error = (plain(&coarse, s) - plain(&fine, s)).abs();
+            println!(
+                "{name} matrix {s}: sub-sampled 51² {c:.7}, 204² {f:.7}, |diff| {:.1e}; plain |diff| {plain_error:.1e}",
+                (c - f).abs()
+            );
+            assert!(
+                (c - f).abs() * 2.5 <= plain_error,
+                "{name} matrix {s}: the sub-sampled mean is off by {:.1e}, the plain one by {plain_error:.1e}",
+                (c - f).abs()
+            );
+        }
+        assert_eq!(coarse.mean_kappa_star()[1], 1.0, "{name}: kappa(B) of a 3-RPR");
+    }
+}

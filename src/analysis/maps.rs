@@ -32,16 +32,16 @@
 //! Rows of the grid are independent units of work: the result is the same
 //! bit for bit whatever the number of threads.
 
+use crate::analysis::edges::boundary_cells;
 use crate::analysis::grid::{Grid, KappaMap, Matrix};
 use crate::analysis::optimize::Brent;
 use crate::cpu::{Isa, multiversion};
 use crate::kinematics::design::Design;
 use crate::kinematics::error::DesignError;
-use crate::kinematics::geometry::V2;
 use crate::kinematics::geometry::{Pose, wrap_angle};
 use crate::kinematics::jacobian::kappas_chunked;
 use crate::kinematics::mode::WorkingMode;
-use crate::kinematics::workspace::{Interval, clip, polygon, reach_at};
+use crate::kinematics::workspace::{Interval, reach_at};
 use crate::parallel::Parallelism;
 
 /// How kappa* is searched over theta.
@@ -550,22 +550,22 @@ pub fn kappa_star_maps_on(
         out
     };
     let cells: Vec<Vec<Option<PointResult>>> = par.map(grid.ny, rows);
-    // Where the workspace is a polygon, the cells its boundary crosses are
-    // evaluated again at the centroid of their part inside (the means'
-    // quadrature: `MapSet::mean_kappa_star`).
+    // Where the quadrature knows its boundary (`crate::analysis::edges`),
+    // the cells it crosses are evaluated again at a point of their part
+    // inside, weighted by that part's area (`MapSet::mean_kappa_star`).
     // In batches, so that their refinements share kernel calls (each
     // point's result is the same bits whatever the batch).
     const BATCH: usize = 64;
-    let edges = edge_cells(design, &grid).map(|parts| {
+    let edges = boundary_cells(design, mode, &grid, par).map(|parts| {
         let batches = par.map(parts.len().div_ceil(BATCH), |b| {
             let part = &parts[b * BATCH..((b + 1) * BATCH).min(parts.len())];
-            let at: Vec<(f64, f64)> = part.iter().map(|&(_, _, c)| (c.x, c.y)).collect();
+            let at: Vec<(f64, f64)> = part.iter().map(|c| (c.at.x, c.at.y)).collect();
             let r = points_on(isa, design, mode, &at, search, which);
             part.iter()
                 .zip(r)
-                .map(|(&(cell, area, _), r)| EdgeCell {
-                    cell,
-                    area,
+                .map(|(c, r)| EdgeCell {
+                    cell: c.cell,
+                    area: c.area,
                     kappa: r.map_or([f64::NAN; 3], |r| r.best.map(|b| b.0)),
                 })
                 .collect::<Vec<_>>()
@@ -575,64 +575,6 @@ pub fn kappa_star_maps_on(
     let mut set = MapSet::assemble(design, mode, grid, cells.into_iter().flatten().collect(), which);
     set.edges = edges;
     Ok(set)
-}
-
-/// The cells of `grid` that the workspace's boundary crosses, with the
-/// area and the centroid of their part inside it, when the workspace is a
-/// polygon (the paper's 3-PRR without a stroke); None otherwise.
-fn edge_cells(design: &Design, grid: &Grid) -> Option<Vec<(usize, f64, V2)>> {
-    let paper = design.paper().filter(|p| p.stroke.is_none())?;
-    let poly = polygon(design, paper);
-    let n = poly.len();
-    // Counter-clockwise polygon: inside is left of each edge, a·p <= b.
-    let edges: Vec<(V2, f64)> = (0..n)
-        .map(|k| {
-            let (p, q) = (poly[k], poly[(k + 1) % n]);
-            let a = V2::new(q.y - p.y, p.x - q.x);
-            (a, a.dot(&p))
-        })
-        .collect();
-    let full = grid.cell_area();
-    let mut out = Vec::new();
-    for j in 0..grid.ny {
-        for i in 0..grid.nx {
-            let (x0, y0) = (grid.x0 + i as f64 * grid.dx(), grid.y0 + j as f64 * grid.dy());
-            let (x1, y1) = (x0 + grid.dx(), y0 + grid.dy());
-            let corners = [V2::new(x0, y0), V2::new(x1, y0), V2::new(x1, y1), V2::new(x0, y1)];
-            // Most cells are wholly inside (every corner within every edge)
-            // or wholly outside one edge: no clipping for those.
-            let side = |&(a, b): &(V2, f64)| corners.map(|c| a.dot(&c) - b);
-            if edges.iter().all(|e| side(e).iter().all(|&f| f <= 0.0))
-                || edges.iter().any(|e| side(e).iter().all(|&f| f > 0.0))
-            {
-                continue;
-            }
-            let mut part = corners.to_vec();
-            for &(a, b) in &edges {
-                part = clip(&part, a, b);
-                if part.len() < 3 {
-                    break;
-                }
-            }
-            if part.len() < 3 {
-                continue;
-            }
-            // Shoelace area and centroid.
-            let (mut a2, mut cx, mut cy) = (0.0, 0.0, 0.0);
-            for k in 0..part.len() {
-                let (p, q) = (part[k], part[(k + 1) % part.len()]);
-                let w = p.x * q.y - q.x * p.y;
-                a2 += w;
-                cx += (p.x + q.x) * w;
-                cy += (p.y + q.y) * w;
-            }
-            let area = 0.5 * a2;
-            if area > 0.0 && area < full * (1.0 - 1e-9) {
-                out.push((grid.index(i, j), area, V2::new(cx / (3.0 * a2), cy / (3.0 * a2))));
-            }
-        }
-    }
-    Some(out)
 }
 
 /// A cell the workspace's boundary crosses: the area of its part inside
@@ -678,8 +620,10 @@ pub struct MapSet {
     /// The matrices computed (`[Abar, B, Kbar]`); the others' maps and
     /// integrals are NaN.
     pub which: [bool; 3],
-    /// Where the workspace is a polygon, the cells its boundary crosses,
-    /// evaluated at the centroids of their parts inside.
+    /// The cells the workspace's boundary crosses, evaluated at a point of
+    /// their part inside, with its area: clipped exactly where the
+    /// workspace is the paper's polygon, sub-sampled for a 3-RPR
+    /// (`crate::analysis::edges`); None for the other designs.
     pub edges: Option<Vec<EdgeCell>>,
 }
 
@@ -782,8 +726,10 @@ impl MapSet {
     /// its boundary crosses, kappa* at the centroid of the part inside
     /// weighted by that part's area: second order in the cell size, where
     /// the plain mean over the cells whose centre is reachable is first
-    /// order (its boundary cells count whole or not at all). Elsewhere that
-    /// plain mean.
+    /// order (its boundary cells count whole or not at all). For a 3-RPR
+    /// the same with each cut cell's part sub-sampled
+    /// (`crate::analysis::edges`). Elsewhere that plain mean, which was
+    /// measured closer there (`docs/model.md`, "Means").
     pub fn mean_kappa_star(&self) -> [f64; 3] {
         std::array::from_fn(|s| {
             let kappa = &self.maps[s].kappa;

@@ -6,6 +6,7 @@ pub mod approach;
 pub mod assembly;
 pub mod contour;
 pub mod dexterous;
+pub mod edges;
 pub mod enclosure;
 pub mod grid;
 pub mod isotropy;
