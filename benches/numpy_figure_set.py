@@ -18,9 +18,10 @@ It is written for speed, as a NumPy user who cares would write it: every
 array is (points, orientation samples), one elementwise operation per term
 of the closed form (no einsum, no stacked axes), the (x, y)-free factors
 tabulated once per orientation sample, only the points reachable at some
-sample computed, 2048 points at a time. An earlier version, with einsum
-over stacked (points, samples, legs, 2) arrays, gave the same maps (to
-1e-11) four to five times slower.
+sample computed, 2048 points at a time. It runs on one core (NumPy's
+elementwise operations are single-threaded). An earlier version, with
+einsum over stacked (points, samples, legs, 2) arrays, gave the same maps
+(to 1e-11) about four times slower.
 
 Needs Python 3 and numpy (not a dependency of isoloci). Run, from the
 repository's root:

@@ -465,16 +465,16 @@ fn the_area_weighted_mean_kappa_star_is_closer_to_the_fine_grid_than_the_plain_m
 
 #[test]
 fn the_sub_sampled_mean_kappa_star_of_a_3_rpr_is_closer_to_the_fine_grid_than_the_plain_mean() {
-    // A 3-RPR's workspace ends where a leg reaches the end of its stroke:
-    // nothing is singular there, kappa* is smooth up to the boundary, and
-    // what the plain mean gets wrong is the area of the boundary cells
-    // (whole or nothing). Each cut cell sub-sampled 8×8 and evaluated at
-    // the centroid of its reachable samples (`analysis::edges`) against
-    // the plain mean, each at 51² against itself at 204².
-    // Measured (2026-12-21): Abar and Kbar 4.4e-4 against 2.2e-3
-    // (symmetric), 1.0e-4 against 2.4e-3 (asymmetric); at 101² against
-    // 404², 1.4e-4 against 2.8e-4 and 1.8e-6 against 5.2e-4. kappa(B) of a
-    // 3-RPR is 1 everywhere.
+    // A 3-RPR's workspace ends where a leg reaches the end of its stroke,
+    // where kappa* does not fall to 0 (B is the identity), and at coarse
+    // grids what the plain mean gets wrong is mostly the area of the
+    // boundary cells (whole or nothing). Each cut cell sub-sampled 8×8 and
+    // evaluated at the centroid of its reachable samples
+    // (`analysis::edges`) against the plain mean, each at 51² against
+    // itself at 204². Measured (2026-12-21): 4.4e-4 against 2.2e-3
+    // (symmetric), 1.0e-4 against 2.4e-3 (asymmetric); against one shared
+    // 816² reference the gain is 2 to 13 times at 51² to 101², and gone
+    // from 204² on, where both are within 1e-4 (docs/model.md, "Means").
     // (The same rule on the 3-PRR and 3-RRR, whose boundary is a serial
     // singularity, was 2 to 4 times further off than the plain mean for
     // B and Kbar; they keep the plain mean: docs/model.md.)
@@ -505,7 +505,9 @@ fn the_sub_sampled_mean_kappa_star_of_a_3_rpr_is_closer_to_the_fine_grid_than_th
             coarse.edges.as_ref().is_some_and(|e| e.len() > 100),
             "{name}: the sub-sampled boundary cells"
         );
-        for s in [0, 2] {
+        // Kbar = Abar for a 3-RPR (B = I): one matrix checked.
+        {
+            let s = 0;
             let (c, f) = (coarse.mean_kappa_star()[s], fine.mean_kappa_star()[s]);
             let plain_error = (plain(&coarse, s) - plain(&fine, s)).abs();
             println!(
@@ -518,6 +520,10 @@ fn the_sub_sampled_mean_kappa_star_of_a_3_rpr_is_closer_to_the_fine_grid_than_th
                 (c - f).abs()
             );
         }
-        assert_eq!(coarse.mean_kappa_star()[1], 1.0, "{name}: kappa(B) of a 3-RPR");
+        // Properties of the family, not of the rule: kappa(B) = 1 and Kbar
+        // = Abar, so their means are 1 and Abar's.
+        let m = coarse.mean_kappa_star();
+        assert_eq!(m[1], 1.0, "{name}: kappa(B) of a 3-RPR");
+        assert_eq!(m[2], m[0], "{name}: Kbar = Abar for a 3-RPR");
     }
 }

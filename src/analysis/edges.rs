@@ -8,10 +8,12 @@
 //! curved arcs, and each cell whose four corners and centre do not all
 //! agree on reachability is sub-sampled on a [`SUB`]×[`SUB`] grid of points
 //! ([`sampled_cells`]): the area is the reachable fraction of the cell, the
-//! point the centroid of the reachable samples. The other designs (3-PRR
-//! but the paper's, 3-RRR) keep the plain mean, which was measured closer
-//! there (`docs/model.md`, "Isoconditioning loci and global indices":
-//! their boundary is a serial singularity, where kappa*(B) and
+//! point the centroid of the reachable samples. There kappa* does not fall
+//! to 0 at the boundary, and at the grids in use (41² to 101²) the plain
+//! mean's error is mostly the boundary cells' area. The other designs
+//! (3-PRR but the paper's, 3-RRR) keep the plain mean, which was measured
+//! closer there (`docs/model.md`, "Isoconditioning loci and global
+//! indices": their boundary is a serial singularity, where kappa*(B) and
 //! kappa*(Kbar) fall to 0 like a square root).
 
 /// The boundary cells of the means' quadrature for `design` in `mode`:
@@ -49,8 +51,8 @@ pub(crate) struct BoundaryCell {
 /// boundary the count misses a cell's area by at most one column of
 /// samples, 1/SUB of the cell, and the misses of neighbouring cells differ
 /// in sign: on the paper's design at 101² the workspace's area comes out
-/// within 9e-5 of the exact one (tested below), for 64 reachability tests
-/// per cut cell.
+/// within 9e-5 of the exact one, relative (tested below), for 64
+/// reachability tests per cut cell.
 pub(crate) const SUB: usize = 8;
 
 /// The cells of `grid` that the workspace's boundary crosses, with the
