@@ -19,7 +19,10 @@
 //! - 2026-12-21, alternating with a443d81 (target-cpu=native): figure set
 //!   1.24–1.28 s (a443d81) and 1.12–1.15 s (this build, with the probes of
 //!   the cells near the top and the exact-area boundary cells, which the
-//!   old build did not have).
+//!   old build did not have). The commit that measured 641 ms (34ec6c6)
+//!   took 1.37–1.60 s beside them, in a busier hour: the machine is about
+//!   twice as slow as on 2026-12-15, and the targets above are not met on
+//!   it (the sweep's < 20 s is, at 18–19 s).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use isoloci::analysis::grid::Grid;

@@ -9,7 +9,9 @@
 //!   3.8–4.0 on AVX2+FMA, 1.5–1.7 on the baseline (libm fma).
 //! - 2026-12-21, alternating with the old build: old paired 5.4–5.6 M/s;
 //!   batch 6.5–7.1 M/s on AVX-512, 5.0–5.5 on AVX2+FMA, 2.1–2.3 on the
-//!   baseline.
+//!   baseline. The 10 M/s target is not met on today's machine, on which
+//!   the maps' code of 2026-12-15 runs about half as fast as it did then
+//!   (benches/maps.rs).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use isoloci::cpu::Isa;
