@@ -403,6 +403,27 @@ fn the_batch_kernel_gives_each_pose_what_one_pose_alone_gives() {
     }
 }
 
+/// The plain mean of matrix slot `s`'s map over the cells whose centre is
+/// reachable (what `MapSet::mean_kappa_star` gives without boundary cells).
+fn plain(set: &MapSet, s: usize) -> f64 {
+    let v: Vec<f64> = set.maps[s].kappa.iter().copied().filter(|k| k.is_finite()).collect();
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// The three kappa* maps of `d` in `mode` on n×n cells over its default box.
+fn maps_on_box(d: &Design, mode: WorkingMode, n: usize, par: &Parallelism) -> MapSet {
+    let [x0, x1, y0, y1] = default_box(d);
+    kappa_star_maps(
+        d,
+        mode,
+        Grid::new(x0, x1, y0, y1, n, n),
+        &Search::default(),
+        par,
+        &|_| {},
+    )
+    .unwrap()
+}
+
 #[test]
 fn the_area_weighted_mean_kappa_star_is_closer_to_the_fine_grid_than_the_plain_mean() {
     // The paper's design (R/r = 2, l/r = 2, R the circumradius), both
@@ -419,23 +440,8 @@ fn the_area_weighted_mean_kappa_star_is_closer_to_the_fine_grid_than_the_plain_m
     // error is one-signed, ~h^1.5).
     let d = Design::with_big_r(1.0, 2.0, 2.0, RReading::Circumradius).unwrap();
     let par = Parallelism::all_cores().unwrap();
-    let [x0, x1, y0, y1] = default_box(&d);
-    let plain = |set: &MapSet, s: usize| {
-        let v: Vec<f64> = set.maps[s].kappa.iter().copied().filter(|k| k.is_finite()).collect();
-        v.iter().sum::<f64>() / v.len() as f64
-    };
     for mode in [WorkingMode::ALL[0], WorkingMode::ALL[1]] {
-        let at = |n| {
-            kappa_star_maps(
-                &d,
-                mode,
-                Grid::new(x0, x1, y0, y1, n, n),
-                &Search::default(),
-                &par,
-                &|_| {},
-            )
-            .unwrap()
-        };
+        let at = |n| maps_on_box(&d, mode, n, &par);
         let (coarse, fine) = (at(101), at(404));
         assert!(
             coarse.edges.as_ref().is_some_and(|e| e.len() > 100),
@@ -479,27 +485,12 @@ fn the_sub_sampled_mean_kappa_star_of_a_3_rpr_is_closer_to_the_fine_grid_than_th
     // singularity, was 2 to 4 times further off than the plain mean for
     // B and Kbar; they keep the plain mean: docs/model.md.)
     let par = Parallelism::all_cores().unwrap();
-    let plain = |set: &MapSet, s: usize| {
-        let v: Vec<f64> = set.maps[s].kappa.iter().copied().filter(|k| k.is_finite()).collect();
-        v.iter().sum::<f64>() / v.len() as f64
-    };
     for (name, d) in [
         ("symmetric RPR", designs::symmetric_rpr()),
         ("asymmetric RPR", designs::asymmetric_rpr()),
     ] {
         let mode = d.modes()[0];
-        let [x0, x1, y0, y1] = default_box(&d);
-        let at = |n| {
-            kappa_star_maps(
-                &d,
-                mode,
-                Grid::new(x0, x1, y0, y1, n, n),
-                &Search::default(),
-                &par,
-                &|_| {},
-            )
-            .unwrap()
-        };
+        let at = |n| maps_on_box(&d, mode, n, &par);
         let (coarse, fine) = (at(51), at(204));
         assert!(
             coarse.edges.as_ref().is_some_and(|e| e.len() > 100),
