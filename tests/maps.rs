@@ -479,8 +479,9 @@ fn the_sub_sampled_mean_kappa_star_of_a_3_rpr_is_closer_to_the_fine_grid_than_th
     // (`analysis::edges`) against the plain mean, each at 51² against
     // itself at 204². Measured (2026-12-21): 4.4e-4 against 2.2e-3
     // (symmetric), 1.0e-4 against 2.4e-3 (asymmetric); against one shared
-    // 816² reference the gain is 2 to 13 times at 51² to 101², and gone
-    // from 204² on, where both are within 1e-4 (docs/model.md, "Means").
+    // 816² reference the gain is 4.5 and 13 times at 51², 2 and 50 at 101²,
+    // and gone from 204² on, where both are within 1e-4 (docs/model.md,
+    // "Means").
     // (The same rule on the 3-PRR and 3-RRR, whose boundary is a serial
     // singularity, was 2 to 4 times further off than the plain mean for
     // B and Kbar; they keep the plain mean: docs/model.md.)

@@ -9,12 +9,19 @@
 //! agree on reachability is sub-sampled on a [`SUB`]×[`SUB`] grid of points
 //! ([`sampled_cells`]): the area is the reachable fraction of the cell, the
 //! point the centroid of the reachable samples. There kappa* does not fall
-//! to 0 at the boundary, and at the grids in use (41² to 101²) the plain
-//! mean's error is mostly the boundary cells' area. The other designs
+//! to 0 at the boundary, and at coarse grids (51², 101²) the plain mean's
+//! error is mostly the boundary cells' area. The other designs
 //! (3-PRR but the paper's, 3-RRR) keep the plain mean, which was measured
 //! closer there (`docs/model.md`, "Isoconditioning loci and global
 //! indices": their boundary is a serial singularity, where kappa*(B) and
 //! kappa*(Kbar) fall to 0 like a square root).
+
+use crate::analysis::grid::Grid;
+use crate::kinematics::design::{Design, Family};
+use crate::kinematics::geometry::V2;
+use crate::kinematics::mode::WorkingMode;
+use crate::kinematics::workspace::{clip, polygon, reach_at};
+use crate::parallel::Parallelism;
 
 /// The boundary cells of the means' quadrature for `design` in `mode`:
 /// clipped against the paper's polygon, sub-sampled for a 3-RPR, None
@@ -28,13 +35,6 @@ pub(crate) fn boundary_cells(
     polygon_cells(design, grid)
         .or_else(|| (design.family() == Family::Rpr).then(|| sampled_cells(design, mode, grid, par)))
 }
-
-use crate::analysis::grid::Grid;
-use crate::kinematics::design::{Design, Family};
-use crate::kinematics::geometry::V2;
-use crate::kinematics::mode::WorkingMode;
-use crate::kinematics::workspace::{clip, polygon, reach_at};
-use crate::parallel::Parallelism;
 
 /// A cell the workspace's boundary crosses.
 #[derive(Debug, Clone, Copy, PartialEq)]

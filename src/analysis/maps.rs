@@ -578,9 +578,11 @@ pub fn kappa_star_maps_on(
 }
 
 /// A cell the workspace's boundary crosses: the area of its part inside
-/// (m²) and kappa* at that part's centroid (`[Abar, B, Kbar]`; NaN for a
-/// matrix not computed, or if the centroid missed the workspace by a
-/// rounding error).
+/// (m²) and kappa* at a point of that part (`[Abar, B, Kbar]`; NaN for a
+/// matrix not computed, or if the point missed the workspace by a rounding
+/// error). The point is the part's centroid where the part is clipped, the
+/// centroid of its reachable samples where it is sub-sampled
+/// (`crate::analysis::edges`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct EdgeCell {
     /// Cell index in the grid.
