@@ -19,7 +19,8 @@ array is (points, orientation samples), one elementwise operation per term
 of the closed form (no einsum, no stacked axes), the (x, y)-free factors
 tabulated once per orientation sample, only the points reachable at some
 sample computed, 2048 points at a time. It runs on one core (NumPy's
-elementwise operations are single-threaded). An earlier version, with
+elementwise operations are single-threaded), or on two with
+`--two-processes` (below). An earlier version, with
 einsum over stacked (points, samples, legs, 2) arrays, gave the same maps
 (to 1e-11) about four times slower.
 
@@ -28,6 +29,9 @@ repository's root:
 
     cargo run --release -- run benches/figure_set.toml --out /tmp/figure_set
     python3 benches/numpy_figure_set.py /tmp/numpy_figure_set /tmp/figure_set/abar_wm1.csv
+
+With `--two-processes` after the arguments, the two working modes run in
+two processes, on both cores.
 """
 import os
 import sys
@@ -154,18 +158,33 @@ def maps(signs, xs, ys, nt=360, chunk=2048):
     return X, Y, [(k.reshape(X.shape), t.reshape(X.shape)) for k, t in out]
 
 
+def mode_files(job):
+    """One working mode's three maps, computed and written."""
+    out, wm, signs, xs, ys = job
+    X, Y, out_maps = maps(signs, xs, ys)
+    for name, (kap, th) in zip(("abar", "b", "kbar"), out_maps):
+        rows = np.stack([X.ravel(), Y.ravel(), kap.ravel(), th.ravel()], axis=1)
+        np.savetxt(os.path.join(out, f"{name}_wm{wm}.csv"), rows, delimiter=",", header="x,y,kappa,theta_opt", comments="", fmt="%.17g")
+
+
 def main():
-    out = sys.argv[1] if len(sys.argv) > 1 else "numpy_figure_set"
-    like = sys.argv[2] if len(sys.argv) > 2 else None
+    args = [a for a in sys.argv[1:] if a != "--two-processes"]
+    out = args[0] if len(args) > 0 else "numpy_figure_set"
+    like = args[1] if len(args) > 1 else None
     os.makedirs(out, exist_ok=True)
     xs, ys = grid(like)
     t0 = time.perf_counter()
     # Working modes 1 and 2 of docs/model.md: signs (-,-,-) and (+,-,-).
-    for wm, signs in ((1, (-1, -1, -1)), (2, (1, -1, -1))):
-        X, Y, out_maps = maps(signs, xs, ys)
-        for name, (kap, th) in zip(("abar", "b", "kbar"), out_maps):
-            rows = np.stack([X.ravel(), Y.ravel(), kap.ravel(), th.ravel()], axis=1)
-            np.savetxt(os.path.join(out, f"{name}_wm{wm}.csv"), rows, delimiter=",", header="x,y,kappa,theta_opt", comments="", fmt="%.17g")
+    jobs = [(out, 1, (-1, -1, -1), xs, ys), (out, 2, (1, -1, -1), xs, ys)]
+    if "--two-processes" in sys.argv:
+        # One process per working mode: both cores, as isoloci uses them.
+        from multiprocessing import Pool
+
+        with Pool(2) as pool:
+            pool.map(mode_files, jobs)
+    else:
+        for job in jobs:
+            mode_files(job)
     print(f"numpy figure set: {time.perf_counter() - t0:.2f} s")
 
 
